@@ -1,0 +1,36 @@
+# Eigenmotion developer entry points. Every target sets up .venv from nothing first.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: setup test demo bench bench-index bench-template lint clean
+
+setup: $(STAMP)
+
+# Re-install whenever the pins change; bpy needs CPython 3.11.
+$(STAMP): requirements.txt
+	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11), "Python 3.11 is required (bpy 5.0 wheels); found " + sys.version.split()[0]'
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	touch $(STAMP)
+
+test: setup
+	$(PY) -m pytest
+
+demo: setup
+	./eigenmotion demo
+
+bench: bench-index bench-template
+
+bench-index: setup
+	$(PY) -m bench.index
+
+bench-template: setup
+	$(PY) -m bench.template
+
+lint: setup
+	$(PY) -m ruff check .
+
+clean:
+	rm -rf $(VENV) build .pytest_cache

@@ -1,0 +1,161 @@
+"""Match a motion template against a database: nearest motion, or "unknown".
+
+The patent accepts the nearest database point when its distance is smaller
+than a threshold; otherwise the motion is not one the database knows. Here
+that answer is first-class (``motion == "unknown"``), and so is a clip with no
+motion at all (``motion == "still"``).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError, StillMotionError
+from .validation import check_positive_int
+
+__all__ = ["UNKNOWN", "STILL", "Match", "Matcher", "calibrate_threshold"]
+
+UNKNOWN = "unknown"
+STILL = "still"
+
+
+@dataclass(frozen=True)
+class Match:
+    """Result of matching one template.
+
+    Attributes
+    ----------
+    motion : str
+        Motion id of the nearest entry if accepted, else ``"unknown"``;
+        ``"still"`` when the clip did not move.
+    view : tuple of (float, float) or None
+        (azimuth_deg, elevation_deg) of the nearest entry; None for "still".
+    distance : float
+        Euclidean distance in the eigenspace to the nearest entry (0.0 for "still").
+    accepted : bool
+        ``distance < threshold`` (True for "still").
+    candidates : tuple of (str, float)
+        Best distance of each motion among the nearest entries, ascending.
+    nearest : str
+        Motion id of the nearest entry, even when not accepted ("" for "still").
+    entry_id : int
+        Row of the nearest entry in ``database.entries`` (-1 for "still").
+    """
+
+    motion: str
+    view: tuple | None
+    distance: float
+    accepted: bool
+    candidates: tuple
+    nearest: str = ""
+    entry_id: int = -1
+
+
+class Matcher:
+    """Nearest-motion classifier over a :class:`~.database.MotionDatabase`.
+
+    Parameters
+    ----------
+    database : MotionDatabase
+    threshold : float or None
+        Acceptance distance; None uses ``database.threshold``, and if that is
+        None too every nearest motion is accepted.
+    n_neighbours : int, default 32
+        Entries retrieved per query; the candidate list is drawn from them.
+    mode : {"exact", "approximate"}, default "exact"
+        Index search mode.
+    """
+
+    def __init__(self, database, threshold=None, n_neighbours=32, mode="exact"):
+        self.database = database
+        self.threshold = threshold
+        self.n_neighbours = n_neighbours
+        self.mode = mode
+
+    @property
+    def threshold_(self):
+        """The acceptance distance in force (``inf`` when none is set)."""
+        t = self.threshold if self.threshold is not None else self.database.threshold
+        return float("inf") if t is None else float(t)
+
+    def match(self, template):
+        """Match one template vector of shape (size * size,)."""
+        return self.match_many(np.asarray(template)[None, :])[0]
+
+    def match_many(self, templates):
+        """Match template vectors of shape (n, size * size); returns a list of Match."""
+        k = check_positive_int(self.n_neighbours, "n_neighbours")
+        if self.mode not in ("exact", "approximate"):
+            raise InputError(f"mode must be 'exact' or 'approximate', got {self.mode!r}")
+        coords = self.database.project(templates)
+        dist, ids = self.database.index.search(coords, k=min(k, len(self.database)), mode=self.mode)
+        return [self._result(d, i) for d, i in zip(dist, ids)]
+
+    def match_silhouettes(self, silhouettes):
+        """Template a silhouette clip with the database's parameters, then match it."""
+        try:
+            vec = self.database.template.transform(silhouettes)
+        except StillMotionError:
+            return Match(STILL, None, 0.0, True, ())
+        return self.match(vec)
+
+    def _result(self, dist, ids):
+        entries = self.database.entries
+        best = {}
+        for d, i in zip(dist, ids):
+            if i >= 0:
+                best.setdefault(entries[i].motion, float(d))
+        nearest = entries[ids[0]]
+        accepted = float(dist[0]) < self.threshold_
+        return Match(
+            motion=nearest.motion if accepted else UNKNOWN,
+            view=(nearest.azimuth_deg, nearest.elevation_deg),
+            distance=float(dist[0]),
+            accepted=accepted,
+            candidates=tuple(best.items()),
+            nearest=nearest.motion,
+            entry_id=int(ids[0]),
+        )
+
+
+def calibrate_threshold(known, unknown=None, quantile=0.95):
+    """Choose the acceptance distance from held-out match distances.
+
+    Parameters
+    ----------
+    known : array-like of float, shape (n,)
+        Nearest-entry distances of held-out clips of motions the database
+        contains (they should be accepted).
+    unknown : array-like of float, shape (m,), optional
+        Distances of clips of motions it does not contain (should be rejected).
+    quantile : float, default 0.95
+        With ``known`` alone: the threshold accepts this fraction of them.
+
+    Returns
+    -------
+    float
+        With both sets, the threshold that maximises Youden's J
+        (accepted known rate − accepted unknown rate), placed midway between
+        neighbouring distances.
+    """
+    pos = _distances(known, "known")
+    if not 0.0 < float(quantile) <= 1.0:
+        raise InputError(f"quantile must be in (0, 1], got {quantile}")
+    if unknown is None:
+        # Just above the quantile so that "distance < threshold" accepts it.
+        return float(np.nextafter(np.quantile(pos, quantile), np.inf))
+    neg = _distances(unknown, "unknown")
+    values = np.unique(np.concatenate([pos, neg]))
+    cuts = np.concatenate([(values[:-1] + values[1:]) / 2.0, [np.nextafter(values[-1], np.inf)]])
+    tpr = (pos[None, :] < cuts[:, None]).mean(axis=1)
+    fpr = (neg[None, :] < cuts[:, None]).mean(axis=1)
+    return float(cuts[int(np.argmax(tpr - fpr))])
+
+
+def _distances(values, name):
+    arr = np.asarray(values, dtype=np.float64).reshape(-1)
+    if arr.size == 0:
+        raise InputError(f"{name} distances are empty: need at least one held-out match")
+    if not np.isfinite(arr).all() or (arr < 0).any():
+        raise InputError(f"{name} distances must be finite and non-negative")
+    return arr

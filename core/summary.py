@@ -1,0 +1,66 @@
+"""A plain-data description of a motion database, for the panel and the CLI.
+
+The operator and ``eigenmotion info`` both call :func:`summarise_database`,
+so the sidebar and the terminal always say the same thing about a file.
+"""
+
+from collections import Counter
+
+from .database import MotionDatabase
+
+__all__ = ["summarise_database", "format_summary"]
+
+
+def summarise_database(path):
+    """Open a database read-only and describe it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    dict
+        JSON-friendly: ``path``, ``entries``, ``motions`` (id → entry count),
+        ``views`` (distinct camera directions), ``n_components``,
+        ``explained_variance`` (fraction kept), ``template`` (parameters),
+        ``index`` (key digits and sections) and ``threshold``.
+
+    Raises
+    ------
+    DatabaseError
+        The file is missing, corrupt or of another schema.
+    """
+    with MotionDatabase.load(path) as db:
+        quantiser = db.index.quantiser_
+        return {
+            "path": str(path),
+            "entries": len(db),
+            "motions": dict(sorted(Counter(e.motion for e in db.entries).items())),
+            "views": len({(e.azimuth_deg, e.elevation_deg) for e in db.entries}),
+            "n_components": db.eigenspace.n_components_,
+            "explained_variance": round(float(db.eigenspace.explained_variance_ratio_.sum()), 4),
+            "template": db.template.get_params(),
+            "index": {"n_digits": quantiser.n_digits_, "n_sections": quantiser.n_sections_},
+            "threshold": db.threshold,
+        }
+
+
+def format_summary(summary):
+    """Human-readable lines of a :func:`summarise_database` result."""
+    t = summary["template"]
+    threshold = "none (nearest motion always accepted)" if summary["threshold"] is None \
+        else f"{summary['threshold']:.4g}"
+    motions = ", ".join(f"{m} ({n})" for m, n in summary["motions"].items())
+    return "\n".join([
+        f"Motion database: {summary['path']}",
+        f"  entries: {summary['entries']} from {summary['views']} views",
+        f"  motions: {motions}",
+        f"  eigenspace: {summary['n_components']} components, "
+        f"{100 * summary['explained_variance']:.1f}% of the variance",
+        f"  template: {t['size']}x{t['size']}, {t['mode']}, step {t['step']}, "
+        f"filter {t['filter'] or 'none'}",
+        f"  B-tree key: {summary['index']['n_digits']} digits x "
+        f"{summary['index']['n_sections']} sections",
+        f"  threshold: {threshold}",
+    ])

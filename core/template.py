@@ -1,0 +1,306 @@
+"""Motion templates: one image that summarises a silhouette clip (patent claim 2).
+
+A clip of binary silhouettes ``(T, H, W)`` becomes a single float32 image:
+
+* ``mode="difference"`` (the patent's main form): the difference images of
+  frames *t* and *t + step* (pixels that did not change are removed, i.e. the
+  XOR of the two masks) are overlaid;
+* ``mode="overlay"`` (the Fig. 4/5 variant): the background-removed silhouettes
+  themselves are overlaid.
+
+``weighting="recency"`` weights later frames more, as in a motion history
+image, so that the template also encodes the direction of the motion.
+
+Every frame is first cropped to the figure's bounding box over the whole clip
+(with a margin, keeping the aspect ratio) and resized to ``size × size``, so
+the template does not depend on where the person stands in the frame or how
+large they appear, and a difference is measured at template resolution. The
+overlay is optionally edge-filtered (LoG or Sobel, claim 4), raster scanned
+and scaled to unit L2 norm (eq. 1).
+"""
+
+import functools
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .errors import InputError, StillMotionError
+from .validation import as_silhouettes, check_positive_int
+
+__all__ = ["MotionTemplate", "WindowedTemplates"]
+
+_MODES = ("difference", "overlay")
+_WEIGHTINGS = ("uniform", "recency")
+_FILTERS = (None, "log", "sobel")
+
+
+@functools.lru_cache(maxsize=64)
+def _area_matrix(n_in, n_out):
+    """(n_out, n_in) float32 weights of area-averaging resampling (rows sum to 1)."""
+    edges = np.linspace(0.0, n_in, n_out + 1)
+    lo, hi = edges[:-1, None], edges[1:, None]
+    pix = np.arange(n_in)[None, :]
+    overlap = np.clip(np.minimum(hi, pix + 1) - np.maximum(lo, pix), 0.0, None)
+    return (overlap / (hi - lo)).astype(np.float32)
+
+
+@functools.lru_cache(maxsize=16)
+def _gauss_matrix(n, sigma):
+    """(n, n) float32 Gaussian smoothing matrix, rows renormalised at the borders."""
+    idx = np.arange(n)
+    g = np.exp(-0.5 * ((idx[:, None] - idx[None, :]) / sigma) ** 2)
+    g[g < 1e-4] = 0.0
+    return (g / g.sum(axis=1, keepdims=True)).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class WindowedTemplates:
+    """Templates of the sliding windows of one long clip.
+
+    Attributes
+    ----------
+    templates : ndarray of float32, shape (n_windows, size * size)
+        Unit-norm template vectors; all-zero rows for still windows.
+    starts : ndarray of int64, shape (n_windows,)
+        First frame of each window.
+    length : int
+        Frames per window (every window has this length).
+    still : ndarray of bool, shape (n_windows,)
+        True where the window shows no motion (or nobody), so it has no template.
+    """
+
+    templates: np.ndarray
+    starts: np.ndarray
+    length: int
+    still: np.ndarray
+
+
+class MotionTemplate:
+    """Compress a silhouette sequence into one motion template.
+
+    Parameters
+    ----------
+    size : int, default 48
+        Side of the square template image in pixels. Chosen by
+        ``bench/template.py``: top-1 accuracy on held-out views peaks at 32–48
+        and falls from 64 up to the patent's 256, which resolve outline detail
+        that differs between views and bodies; at 32 some small motions seen
+        edge-on no longer register, at 48 every ring view does.
+    step : int, default 1
+        Frame offset of the difference images: frame *t* against *t + step*.
+    mode : {"difference", "overlay"}, default "difference"
+        Overlay difference images (claim 2) or the silhouettes themselves.
+    weighting : {"uniform", "recency"}, default "uniform"
+        Equal weights, or weights rising linearly with time (motion history).
+    margin : float, default 0.1
+        Border added around the figure's bounding box, as a fraction of its
+        longer side.
+    filter : {None, "log", "sobel"}, default None
+        Edge filter applied to the resized template (claim 4).
+    filter_sigma : float, default 1.0
+        Gaussian sigma in template pixels for the LoG filter.
+    min_motion : float, default 0.01
+        A clip whose changed pixels, per difference image, are fewer than this
+        fraction of the mean silhouette area is "still" and has no template.
+    change_threshold : float, default 0.12
+        Differences are taken between frames already resized to the template
+        size (pixel values are occupancies in [0, 1]) and smoothed; a change
+        smaller than this is "unchanged" and removed. Together with
+        ``smoothing`` it suppresses the pixel-level jitter of real silhouette
+        outlines while keeping moving limbs.
+    smoothing : float, default 0.8
+        Gaussian sigma, in template pixels, applied to each difference image
+        before ``change_threshold``; 0 disables it. The defaults of both were
+        chosen with ``bench/template.py`` and the outline-jitter test.
+    """
+
+    def __init__(self, size=48, step=1, mode="difference", weighting="uniform",
+                 margin=0.1, filter=None, filter_sigma=1.0, min_motion=0.01,
+                 change_threshold=0.12, smoothing=0.8):
+        self.size = size
+        self.step = step
+        self.mode = mode
+        self.weighting = weighting
+        self.margin = margin
+        self.filter = filter
+        self.filter_sigma = filter_sigma
+        self.min_motion = min_motion
+        self.change_threshold = change_threshold
+        self.smoothing = smoothing
+        self._validate_params()
+
+    # -- parameters ---------------------------------------------------------
+    def _validate_params(self):
+        check_positive_int(self.size, "size", minimum=4)
+        check_positive_int(self.step, "step")
+        if self.mode not in _MODES:
+            raise InputError(f"mode must be one of {_MODES}, got {self.mode!r}")
+        if self.weighting not in _WEIGHTINGS:
+            raise InputError(f"weighting must be one of {_WEIGHTINGS}, got {self.weighting!r}")
+        if self.filter not in _FILTERS:
+            raise InputError(f"filter must be one of {_FILTERS}, got {self.filter!r}")
+        if not 0.0 <= float(self.margin) <= 2.0:
+            raise InputError(f"margin must be between 0 and 2, got {self.margin}")
+        if not float(self.filter_sigma) > 0.0:
+            raise InputError(f"filter_sigma must be > 0, got {self.filter_sigma}")
+        if not 0.0 <= float(self.min_motion) < 1.0:
+            raise InputError(f"min_motion must be in [0, 1), got {self.min_motion}")
+        if not 0.0 <= float(self.change_threshold) < 1.0:
+            raise InputError(f"change_threshold must be in [0, 1), got {self.change_threshold}")
+        if not 0.0 <= float(self.smoothing) <= 8.0:
+            raise InputError(f"smoothing must be between 0 and 8 pixels, got {self.smoothing}")
+
+    def get_params(self):
+        """Return the constructor parameters as a JSON-friendly dict."""
+        return {
+            "size": int(self.size), "step": int(self.step), "mode": self.mode,
+            "weighting": self.weighting, "margin": float(self.margin),
+            "filter": self.filter, "filter_sigma": float(self.filter_sigma),
+            "min_motion": float(self.min_motion),
+            "change_threshold": float(self.change_threshold),
+            "smoothing": float(self.smoothing),
+        }
+
+    @property
+    def n_features(self):
+        """Length of a template vector, ``size * size``."""
+        return self.size * self.size
+
+    @property
+    def min_frames(self):
+        """Shortest clip that has a template: ``step + 1`` frames for differences."""
+        return self.step + 1 if self.mode == "difference" else 2
+
+    # -- computation --------------------------------------------------------
+    def image(self, silhouettes):
+        """Motion template as an image.
+
+        Parameters
+        ----------
+        silhouettes : array-like of bool or uint8, shape (T, H, W)
+            Foreground masks; any non-zero pixel is the figure.
+
+        Returns
+        -------
+        ndarray of float32, shape (size, size)
+            Unit L2 norm.
+
+        Raises
+        ------
+        InputError
+            Wrong shape/dtype, too few frames, or no foreground at all.
+        StillMotionError
+            The figure does not move.
+        """
+        sils = as_silhouettes(silhouettes, min_frames=self.min_frames)
+        img = self._image_unchecked(sils)
+        if img is None:
+            if not sils.any():
+                raise InputError("silhouettes contain no foreground pixels (nobody in view)")
+            raise StillMotionError(
+                f"no motion in {sils.shape[0]} frames: fewer changed pixels than "
+                f"min_motion={self.min_motion} of the figure area")
+        return img
+
+    def transform(self, silhouettes):
+        """Raster-scanned motion template, shape (size * size,), float32, unit norm.
+
+        See :meth:`image` for parameters and errors.
+        """
+        return self.image(silhouettes).reshape(-1)
+
+    def windows(self, silhouettes, length, stride=1):
+        """Templates of sliding windows over a long clip.
+
+        Parameters
+        ----------
+        silhouettes : array-like of bool or uint8, shape (T, H, W)
+        length : int
+            Frames per window.
+        stride : int, default 1
+            Frames between window starts.
+
+        Returns
+        -------
+        WindowedTemplates
+            Still windows are flagged, never NaN.
+        """
+        length = check_positive_int(length, "length", minimum=self.min_frames)
+        stride = check_positive_int(stride, "stride")
+        sils = as_silhouettes(silhouettes, min_frames=length)
+        starts = np.arange(0, sils.shape[0] - length + 1, stride, dtype=np.int64)
+        out = np.zeros((starts.size, self.n_features), dtype=np.float32)
+        still = np.zeros(starts.size, dtype=bool)
+        for i, s in enumerate(starts):
+            img = self._image_unchecked(sils[s:s + length])
+            if img is None:
+                still[i] = True
+            else:
+                out[i] = img.reshape(-1)
+        return WindowedTemplates(templates=out, starts=starts, length=length, still=still)
+
+    def _image_unchecked(self, sils):
+        """Template of a validated (T, H, W) bool clip, or None if it is still."""
+        frames = self._cropped_frames(sils)
+        if frames is None:
+            return None
+        # Occupancy at template resolution, so a one-pixel wobble of the outline
+        # at camera resolution is a small fraction and falls under change_threshold.
+        diffs = np.abs(frames[self.step:] - frames[:-self.step])
+        if self.smoothing > 0:
+            # Outline noise is spatially incoherent and averages out; a moving limb does not.
+            blur = _gauss_matrix(self.size, float(self.smoothing))
+            diffs = blur @ diffs @ blur.T
+        diffs[diffs < self.change_threshold] = 0.0
+        changed = float(diffs.sum())
+        mean_area = float(frames.sum()) / frames.shape[0]
+        if changed == 0.0 or changed / diffs.shape[0] < self.min_motion * mean_area:
+            return None
+
+        layers = diffs if self.mode == "difference" else frames
+        n = layers.shape[0]
+        if self.weighting == "recency":
+            weights = np.arange(1, n + 1, dtype=np.float32) / n
+        else:
+            weights = np.ones(n, dtype=np.float32)
+        img = self._filtered(np.tensordot(weights, layers, axes=1).astype(np.float32))
+        norm = float(np.linalg.norm(img))
+        if not norm > 0.0:
+            return None
+        return (img / norm).astype(np.float32)
+
+    def _cropped_frames(self, sils):
+        """Crop every frame to the clip's square bounding box and resize to S×S.
+
+        Returns float32 occupancy in [0, 1] of shape (T, size, size), or None
+        when there is no foreground at all.
+        """
+        union = sils.any(axis=0)
+        rows = np.flatnonzero(union.any(axis=1))
+        if rows.size == 0:
+            return None
+        cols = np.flatnonzero(union.any(axis=0))
+        r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+        h, w = r1 - r0, c1 - c0
+        side = max(int(round(max(h, w) * (1.0 + 2.0 * float(self.margin)))), h, w)
+        top, left = (side - h) // 2, (side - w) // 2
+        canvas = np.zeros((sils.shape[0], side, side), dtype=np.float32)
+        canvas[:, top:top + h, left:left + w] = sils[:, r0:r1, c0:c1]
+        area = _area_matrix(side, self.size)
+        # Area-average resampling of all frames at once: A · frame · Aᵀ.
+        return area @ canvas @ area.T
+
+    def _filtered(self, img):
+        if self.filter == "log":
+            blurred = cv2.GaussianBlur(img, (0, 0), float(self.filter_sigma))
+            return cv2.Laplacian(blurred, cv2.CV_32F, ksize=3)
+        if self.filter == "sobel":
+            gx = cv2.Sobel(img, cv2.CV_32F, 1, 0, ksize=3)
+            gy = cv2.Sobel(img, cv2.CV_32F, 0, 1, ksize=3)
+            return cv2.magnitude(gx, gy)
+        return img
+
+    def __repr__(self):
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"MotionTemplate({args})"

@@ -1,0 +1,137 @@
+import sqlite3
+
+import numpy as np
+import pytest
+
+from eigenmotion.core import DatabaseError, Entry, InputError, MotionDatabase, build_database
+from eigenmotion.core.database import SCHEMA_VERSION
+
+
+@pytest.fixture(scope="module")
+def db(synthetic_db_inputs):
+    mt, X, entries = synthetic_db_inputs
+    return build_database(X, entries, template=mt, n_components=0.95, n_digits=6, n_sections=5,
+                          threshold=0.4)
+
+
+@pytest.fixture
+def saved(db, tmp_path):
+    return db.save(tmp_path / "motions.sqlite")
+
+
+def test_round_trip_keeps_everything(db, saved, synthetic_db_inputs):
+    _, X, entries = synthetic_db_inputs
+    with MotionDatabase.load(saved) as back:
+        assert back.entries == tuple(entries)
+        assert back.template.get_params() == db.template.get_params()
+        assert back.threshold == 0.4 and back.path == str(saved)
+        for name in ("mean_", "components_", "explained_variance_", "explained_variance_ratio_"):
+            got, want = getattr(back.eigenspace, name), getattr(db.eigenspace, name)
+            assert got.dtype == np.float32
+            np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(back.coordinates(), db.coordinates())
+        np.testing.assert_array_equal(back.index.quantiser_.origin_, db.index.quantiser_.origin_)
+        q = back.project(X[:10])
+        for a, b in zip(back.index.search(q, k=3), db.index.search(q, k=3)):
+            np.testing.assert_array_equal(a, b)
+        assert back.motions == sorted({e.motion for e in entries})
+        assert "112 entries" in repr(back)
+
+
+def test_file_layout_is_plain_sqlite_without_pickle(saved):
+    conn = sqlite3.connect(saved)
+    tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    assert {"meta", "arrays", "entries", "points"} <= tables
+    version = conn.execute("SELECT value FROM meta WHERE name='schema_version'").fetchone()[0]
+    assert version == str(SCHEMA_VERSION)
+    row = conn.execute("SELECT motion, action, frame_start, frame_end, fps, azimuth_deg, "
+                       "elevation_deg FROM entries WHERE id = 1").fetchone()
+    assert row == ("walk", "walk_action", 1, 20, 24.0, 0.0, 30.0)
+    blobs = b"".join(r[0] for r in conn.execute("SELECT data FROM arrays"))
+    assert b"numpy" not in blobs and b"\x80\x04" not in blobs[:2]
+    indexes = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='index'")}
+    assert "points_key" in indexes
+
+
+def test_opened_read_only(saved):
+    with MotionDatabase.load(saved) as back:
+        with pytest.raises(sqlite3.OperationalError, match="readonly"):
+            back.index.connection_.execute("DELETE FROM entries")
+
+
+def test_save_is_atomic_and_leaves_no_temp_files(db, tmp_path, monkeypatch):
+    target = tmp_path / "db.sqlite"
+    db.save(target)
+    before = target.read_bytes()
+
+    def explode(self, conn):
+        conn.execute("CREATE TABLE meta (x)")
+        raise KeyboardInterrupt  # a cancel in the middle of writing
+
+    monkeypatch.setattr(MotionDatabase, "_write", explode)
+    with pytest.raises(KeyboardInterrupt):
+        db.save(target)
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["db.sqlite"]
+
+
+def test_unwritable_destination(db, tmp_path):
+    with pytest.raises(DatabaseError, match="cannot write motion database .*missing"):
+        db.save(tmp_path / "missing" / "db.sqlite")
+
+
+def write_other(path, sql):
+    conn = sqlite3.connect(path)
+    conn.executescript(sql)
+    conn.commit()
+    conn.close()
+
+
+def test_bad_files_give_one_clear_error(saved, tmp_path):
+    cases = {}
+    cases["missing.sqlite"] = "no such motion database file"
+    (tmp_path / "empty.sqlite").write_bytes(b"")
+    cases["empty.sqlite"] = "empty file, not a motion database"
+    (tmp_path / "text.sqlite").write_text("hello, I am a text file\n" * 10)
+    cases["text.sqlite"] = r"not an Eigenmotion motion database \(not an SQLite file\)"
+    data = saved.read_bytes()
+    (tmp_path / "truncated.sqlite").write_bytes(data[: len(data) // 3])
+    cases["truncated.sqlite"] = "corrupt or truncated motion database"
+    garbled = bytearray(data)
+    garbled[len(data) // 2:len(data) // 2 + 4096] = b"\xff" * 4096
+    (tmp_path / "garbled.sqlite").write_bytes(bytes(garbled))
+    cases["garbled.sqlite"] = "corrupt or truncated motion database|damaged motion database"
+    write_other(tmp_path / "other.sqlite", "CREATE TABLE meta (name, value); CREATE TABLE t (x);")
+    cases["other.sqlite"] = r"missing table\(s\): arrays, entries, points"
+
+    newer = tmp_path / "newer.sqlite"
+    newer.write_bytes(data)
+    write_other(newer, "UPDATE meta SET value = '99' WHERE name = 'schema_version'")
+    cases["newer.sqlite"] = "schema version 99, but this Eigenmotion reads version 1; rebuild"
+
+    empty_db = tmp_path / "noentries.sqlite"
+    empty_db.write_bytes(data)
+    write_other(empty_db, "DELETE FROM entries; DELETE FROM points;")
+    cases["noentries.sqlite"] = "0 entries but 0 indexed points"
+
+    for name, message in cases.items():
+        path = tmp_path / name
+        with pytest.raises(DatabaseError, match=message) as info:
+            MotionDatabase.load(path)
+        assert str(path) in str(info.value), name
+
+
+def test_build_input_checks(synthetic_db_inputs):
+    mt, X, entries = synthetic_db_inputs
+    with pytest.raises(InputError, match="112 templates but 3 entries"):
+        build_database(X, entries[:3], template=mt)
+    with pytest.raises(InputError, match="templates has 1024 features, expected 2304"):
+        build_database(X, entries)
+    with pytest.raises(InputError, match="entries must be Entry objects"):
+        build_database(X, ["walk"] * len(X), template=mt)
+    with pytest.raises(InputError, match="entry motion must be a non-empty string"):
+        Entry("")
+    with pytest.raises(InputError, match="entry fps must be positive"):
+        Entry("walk", fps=0)
+    with pytest.raises(InputError, match="frame range 5-2 is reversed"):
+        Entry("walk", frame_start=5, frame_end=2)

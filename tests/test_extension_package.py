@@ -1,0 +1,51 @@
+"""The repo is a valid Blender extension, and its zip holds only what ships."""
+
+import pathlib
+import subprocess
+import sys
+import tomllib
+import zipfile
+
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+
+
+def blender_ext():
+    bpy = pytest.importorskip("bpy", reason="the bpy module is not installed (make setup)")
+    tool = pathlib.Path(bpy.utils.resource_path("LOCAL"), "scripts", "addons_core", "bl_pkg",
+                        "cli", "blender_ext.py")
+    if not tool.is_file():
+        pytest.skip(f"this bpy build has no {tool}")
+    return tool
+
+
+def test_manifest_fields():
+    manifest = tomllib.loads((REPO / "blender_manifest.toml").read_text())
+    assert manifest["schema_version"] == "1.0.0"
+    assert manifest["id"] == "eigenmotion" and manifest["type"] == "add-on"
+    assert manifest["blender_version_min"] == "4.2.0"
+    assert manifest["license"] == ["SPDX:GPL-3.0-or-later"]
+    assert "files" in manifest["permissions"]
+    excluded = manifest["build"]["paths_exclude_pattern"]
+    for folder in ("/tests/", "/bench/", "/tools/", "/.ci/"):
+        assert folder in excluded
+
+
+def test_build_and_validate_zip(tmp_path):
+    tool = blender_ext()
+    build = subprocess.run([sys.executable, str(tool), "build", "--source-dir", str(REPO),
+                            "--output-dir", str(tmp_path)], capture_output=True, text=True)
+    assert build.returncode == 0, build.stdout + build.stderr
+    (zip_path,) = tmp_path.glob("eigenmotion-*.zip")
+    valid = subprocess.run([sys.executable, str(tool), "validate", str(zip_path)],
+                           capture_output=True, text=True)
+    assert valid.returncode == 0, valid.stdout + valid.stderr
+    names = set(zipfile.ZipFile(zip_path).namelist())
+    for required in ("__init__.py", "blender_manifest.toml", "cli.py", "core/index.py",
+                     "core/database.py", "addon/__init__.py", "addon/operators.py"):
+        assert required in names
+    for name in names:
+        top = name.split("/")[0]
+        assert top not in {"tests", "bench", "tools", ".ci", ".venv", "build", ".git"}, name
+        assert not name.endswith(".pyc") and name not in {"Makefile", "eigenmotion"}, name

@@ -1,0 +1,137 @@
+import numpy as np
+import pytest
+
+from eigenmotion.core import BTreeIndex, InputError, NotFittedError, Quantiser, brute_force_search
+
+
+def exact_oracle(points, queries, k):
+    """Float64 brute force, independent of brute_force_search's shortcut."""
+    d = ((queries[:, None, :].astype(np.float64) - points[None, :, :]) ** 2).sum(-1)
+    order = np.argsort(d, axis=1, kind="stable")[:, :k]
+    return np.sqrt(np.take_along_axis(d, order, 1)), order
+
+
+def pca_like(rng, n, d):
+    return (rng.normal(size=(n, d)) * np.arange(1, d + 1) ** -0.8).astype(np.float32)
+
+
+def clustered(rng, n, d, n_clusters=12):
+    centres = rng.normal(size=(n_clusters, d)) * 3
+    labels = rng.integers(0, n_clusters, size=n)
+    return (centres[labels] + rng.normal(size=(n, d)) * 0.3).astype(np.float32)
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("make", [pca_like, clustered])
+@pytest.mark.parametrize("k", [1, 5])
+def test_exact_search_equals_brute_force(seed, make, k):
+    rng = np.random.default_rng(seed)
+    n, d = int(rng.integers(50, 1500)), int(rng.integers(2, 24))
+    points = make(rng, n, d)
+    queries = np.concatenate([
+        points[rng.choice(n, 20)] + rng.normal(size=(20, d)).astype(np.float32) * 0.05,
+        make(rng, 20, d) * 1.5,                         # fresh points, some far outside
+    ])
+    index = BTreeIndex(n_digits=int(rng.integers(1, 9)), n_sections=int(rng.integers(2, 9)),
+                       leaf_size=int(rng.integers(1, 40))).fit(points)
+    dist, ids = index.search(queries, k=k)
+    want_d, want_i = exact_oracle(points, queries, k)
+    assert dist.dtype == np.float32 and ids.dtype == np.int64 and ids.shape == (40, k)
+    np.testing.assert_allclose(dist, want_d, rtol=1e-5, atol=1e-6)
+    # Ids must agree except where two neighbours are tied within rounding.
+    gaps = np.diff(np.concatenate([want_d, want_d[:, -1:] + 1], axis=1), axis=1)
+    untied = gaps > 1e-5
+    assert (ids[untied] == want_i[untied]).all()
+
+
+def test_brute_force_helper_matches_oracle(rng):
+    points, queries = pca_like(rng, 700, 16), pca_like(rng, 30, 16)
+    d, i = brute_force_search(points, queries, k=3)
+    want_d, want_i = exact_oracle(points, queries, 3)
+    np.testing.assert_allclose(d, want_d, rtol=1e-5)
+    assert (i == want_i).all()
+
+
+def test_custom_ids_and_padding_when_k_exceeds_n(rng):
+    points = pca_like(rng, 5, 3)
+    index = BTreeIndex().fit(points, ids=[10, 20, 30, 40, 50])
+    dist, ids = index.search(points[2], k=8)
+    assert ids[0, 0] == 30 and dist[0, 0] == 0.0
+    assert (ids[0, 5:] == -1).all() and np.isinf(dist[0, 5:]).all()
+    assert sorted(ids[0, :5].tolist()) == [10, 20, 30, 40, 50]
+
+
+def test_approximate_mode_high_recall_and_cell_mode_misses(rng):
+    points = pca_like(rng, 20000, 12)
+    queries = points[rng.choice(20000, 200)] + pca_like(rng, 200, 12) * 0.1
+    index = BTreeIndex().fit(points)
+    _, truth = exact_oracle(points, queries, 1)
+    _, approx = index.search(queries, mode="approximate", max_leaves=8)
+    _, cell = index.search(queries, mode="cell")
+    exact_recall = (index.search(queries)[1][:, 0] == truth[:, 0]).mean()
+    assert exact_recall == 1.0
+    assert (approx[:, 0] == truth[:, 0]).mean() >= 0.9
+    # An unlimited probe budget is the exact search.
+    _, unlimited = index.search(queries, mode="approximate", max_leaves=10**9)
+    assert (unlimited[:, 0] == truth[:, 0]).all()
+    # The patent's single-cell lookup misses neighbours across section boundaries.
+    assert (cell[:, 0] == truth[:, 0]).mean() < 0.9
+
+
+def test_points_live_in_an_sqlite_btree(tmp_path, rng):
+    points = pca_like(rng, 300, 6)
+    index = BTreeIndex(n_digits=4, n_sections=5, path=str(tmp_path / "idx.sqlite")).fit(points)
+    conn = index.connection_
+    plan = " ".join(r[-1] for r in conn.execute("EXPLAIN QUERY PLAN SELECT id FROM points WHERE key = 7"))
+    assert "USING" in plan and "INDEX points_key" in plan
+    keys = np.array([r[0] for r in conn.execute("SELECT key FROM points ORDER BY id")])
+    np.testing.assert_array_equal(keys, index.quantiser_.keys(points))
+    assert (np.diff(index.keys_) >= 0).all()
+
+
+def test_quantiser_keys_digits_and_bounds(rng):
+    Y = pca_like(rng, 500, 5)
+    q = Quantiser(n_digits=3, n_sections=4).fit(Y)
+    digits = q.digits(Y)
+    assert digits.min() == 0 and digits.max() == 3 and digits.shape == (500, 3)
+    np.testing.assert_array_equal(q.keys(Y), digits[:, 0] * 16 + digits[:, 1] * 4 + digits[:, 2])
+    # Far-away values land in the open-ended outer sections.
+    assert q.digits(np.full((1, 5), 1e6)).tolist() == [[3, 3, 3]]
+    gaps = q.gap_table(Y[0])
+    assert gaps.shape == (3, 4) and (gaps[np.arange(3), digits[0]] == 0).all()
+    # The gap sum lower-bounds the true distance to every point of a cell.
+    for i in range(1, 50):
+        bound = gaps[np.arange(3), digits[i]].sum()
+        assert bound <= ((Y[i, :3] - Y[0, :3]).astype(np.float64) ** 2).sum() + 1e-9
+    fixed = Quantiser(n_digits=2, n_sections=4, section_width=0.5).fit(Y)
+    np.testing.assert_allclose(fixed.width_, [0.5, 0.5])
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"n_sections": 1}, "n_sections must be >= 2"),
+    ({"n_digits": 0}, "n_digits must be >= 1"),
+    ({"n_digits": 40, "n_sections": 8}, "does not fit a 64-bit key"),
+    ({"section_width": -1.0}, "section_width must be positive"),
+    ({"leaf_size": 0}, "leaf_size must be >= 1"),
+])
+def test_bad_index_parameters(rng, kwargs, message):
+    with pytest.raises(InputError, match=message):
+        BTreeIndex(**kwargs).fit(pca_like(rng, 50, 4))
+
+
+def test_bad_search_input(rng):
+    with pytest.raises(NotFittedError, match="call fit"):
+        BTreeIndex().search(np.zeros(3))
+    index = BTreeIndex().fit(pca_like(rng, 50, 4))
+    with pytest.raises(InputError, match="queries has 3 features, expected 4"):
+        index.search(np.zeros(3))
+    with pytest.raises(InputError, match="queries contains NaN"):
+        index.search(np.array([0.0, np.nan, 0, 0]))
+    with pytest.raises(InputError, match="mode must be one of"):
+        index.search(np.zeros(4), mode="fast")
+    with pytest.raises(InputError, match="k must be >= 1"):
+        index.search(np.zeros(4), k=0)
+    with pytest.raises(InputError, match="Y needs at least 1 row"):
+        BTreeIndex().fit(np.zeros((0, 4)))
+    with pytest.raises(InputError, match="ids must be 3 unique integers"):
+        BTreeIndex().fit(np.zeros((3, 4)), ids=[1, 1, 2])

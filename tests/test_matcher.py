@@ -1,0 +1,84 @@
+import numpy as np
+import pytest
+
+from eigenmotion.core import InputError, Matcher, MotionDatabase, build_database, calibrate_threshold
+from eigenmotion.core.synthetic import MOTIONS, render_clip
+
+
+@pytest.fixture(scope="module")
+def known_db(synthetic_db_inputs):
+    """Database of every synthetic motion except "raise_arms" (kept out as unknown)."""
+    mt, X, entries = synthetic_db_inputs
+    keep = [i for i, e in enumerate(entries) if e.motion != "raise_arms"]
+    return build_database(X[keep], [entries[i] for i in keep], template=mt, n_components=0.98)
+
+
+def held_out_clip(motion, rng):
+    # Off-ring azimuth, another elevation, other size and position, ragged outlines.
+    return render_clip(motion, 20, float(rng.uniform(0, 360)), 15.0, shape=(120, 160),
+                       scale=0.9, offset=(8, -4), rng=rng)
+
+
+def test_recognises_held_out_views(known_db, rng):
+    matcher = Matcher(known_db)
+    hits = total = 0
+    for motion in MOTIONS:
+        if motion == "raise_arms":
+            continue
+        for _ in range(6):
+            m = matcher.match_silhouettes(held_out_clip(motion, rng))
+            assert m.accepted and m.motion == m.nearest
+            assert m.candidates[0] == (m.nearest, pytest.approx(m.distance))
+            assert [d for _, d in m.candidates] == sorted(d for _, d in m.candidates)
+            hits += m.motion == motion
+            total += 1
+    assert hits / total >= 0.8
+
+
+def test_threshold_makes_unknown_first_class(known_db, rng):
+    matcher = Matcher(known_db)
+    known = [matcher.match_silhouettes(held_out_clip(m, rng)).distance
+             for m in ("walk", "squat", "bend", "fall") for _ in range(5)]
+    unknown = [matcher.match_silhouettes(held_out_clip("raise_arms", rng)).distance for _ in range(5)]
+    t = calibrate_threshold(known, unknown)
+    strict = Matcher(known_db, threshold=t)
+    rejected = [strict.match_silhouettes(held_out_clip("raise_arms", rng)) for _ in range(5)]
+    assert sum(r.motion == "unknown" and not r.accepted for r in rejected) >= 3
+    assert all(r.nearest in known_db.motions for r in rejected)
+    zero = Matcher(known_db, threshold=0.0).match_silhouettes(held_out_clip("walk", rng))
+    assert zero.motion == "unknown" and zero.view is not None
+
+
+def test_still_clip_is_answered_still(known_db):
+    still = np.repeat(render_clip("walk", 2, shape=(120, 160))[:1], 12, axis=0)
+    m = Matcher(known_db).match_silhouettes(still)
+    assert (m.motion, m.accepted, m.view, m.distance) == ("still", True, None, 0.0)
+
+
+def test_threshold_default_comes_from_the_database(known_db, tmp_path, synthetic_db_inputs):
+    mt, X, entries = synthetic_db_inputs
+    db = build_database(X, entries, template=mt, threshold=1e-3)
+    with MotionDatabase.load(db.save(tmp_path / "t.sqlite")) as back:
+        assert Matcher(back).threshold_ == 1e-3
+        assert Matcher(back).match(X[5]).accepted  # its own template, distance 0
+        assert not Matcher(back).match(X[5] * 0.5 + X[6] * 0.5).accepted
+    assert Matcher(known_db).threshold_ == float("inf")
+
+
+def test_calibrate_threshold():
+    assert calibrate_threshold([0.1, 0.2, 0.3], [0.8, 0.9]) == pytest.approx(0.55)
+    t = calibrate_threshold(np.linspace(0, 1, 101), quantile=0.9)
+    assert 0.9 <= t < 0.9001
+    with pytest.raises(InputError, match="known distances are empty"):
+        calibrate_threshold([])
+    with pytest.raises(InputError, match="unknown distances must be finite"):
+        calibrate_threshold([0.1], [np.nan])
+    with pytest.raises(InputError, match=r"quantile must be in \(0, 1\]"):
+        calibrate_threshold([0.1], quantile=0)
+
+
+def test_bad_matcher_input(known_db):
+    with pytest.raises(InputError, match="X has 5 features, expected 1024"):
+        Matcher(known_db).match(np.zeros(5))
+    with pytest.raises(InputError, match="mode must be 'exact' or 'approximate'"):
+        Matcher(known_db, mode="cell").match(np.zeros(1024))

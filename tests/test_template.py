@@ -1,0 +1,166 @@
+import cv2
+import numpy as np
+import pytest
+
+from eigenmotion.core import InputError, MotionTemplate, StillMotionError
+from eigenmotion.core.synthetic import MOTIONS, render_clip
+
+
+def ellipse_clip(n=12, start=(60, 60), velocity=(3, 0), axes=(14, 24), shape=(160, 200)):
+    frames = np.zeros((n, *shape), dtype=np.uint8)
+    for t in range(n):
+        c = (int(start[0] + velocity[0] * t), int(start[1] + velocity[1] * t))
+        cv2.ellipse(frames[t], c, axes, 0, 0, 360, 255, -1)
+    return frames
+
+
+def cosine(a, b):
+    return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
+
+
+def test_output_is_unit_norm_float32_raster():
+    mt = MotionTemplate(size=48)
+    v = mt.transform(render_clip("wave", 16))
+    assert v.shape == (48 * 48,) and v.dtype == np.float32
+    assert np.isfinite(v).all()
+    assert np.linalg.norm(v) == pytest.approx(1.0, abs=1e-5)
+    assert mt.image(render_clip("wave", 16)).shape == (48, 48)
+
+
+def test_translation_invariance_is_exact():
+    mt = MotionTemplate()
+    a = mt.transform(render_clip("squat", 20, offset=(0, 0)))
+    b = mt.transform(render_clip("squat", 20, offset=(-70, -30)))
+    np.testing.assert_allclose(a, b, atol=1e-6)
+    e1 = mt.transform(ellipse_clip(start=(40, 60)))
+    e2 = mt.transform(ellipse_clip(start=(90, 100)))
+    np.testing.assert_allclose(e1, e2, atol=1e-6)
+
+
+@pytest.mark.parametrize("motion", MOTIONS)
+def test_scale_invariance(motion):
+    mt = MotionTemplate(size=32)
+    small = mt.transform(render_clip(motion, 20, 30, 10, scale=0.35))
+    big = mt.transform(render_clip(motion, 20, 30, 10, scale=0.65))
+    others = [mt.transform(render_clip(m, 20, 30, 10, scale=0.65)) for m in MOTIONS if m != motion]
+    same = cosine(small, big)
+    assert same > 0.8
+    assert same > max(cosine(small, o) for o in others)
+
+
+def test_direction_of_motion():
+    right = ellipse_clip(velocity=(3, 0))
+    up = ellipse_clip(start=(100, 130), velocity=(0, -3))
+    mt = MotionTemplate()
+    assert cosine(mt.transform(right), mt.transform(up)) < 0.7
+    # Uniform difference overlays cannot tell time's arrow; recency weighting can.
+    np.testing.assert_allclose(mt.transform(right), mt.transform(right[::-1]), atol=1e-6)
+    mhi = MotionTemplate(weighting="recency")
+    assert cosine(mhi.transform(right), mhi.transform(right[::-1])) < 0.99
+
+
+def test_step_and_modes_change_the_template():
+    # Not a side view of a walk: that clip is time-symmetric, so recency == uniform.
+    clip = render_clip("walk", 24, 30)
+    base = MotionTemplate().transform(clip)
+    for kwargs in ({"step": 2}, {"step": 3}, {"mode": "overlay"}, {"filter": "log"},
+                   {"filter": "sobel"}, {"weighting": "recency"}):
+        other = MotionTemplate(**kwargs).transform(clip)
+        assert np.isfinite(other).all()
+        assert np.linalg.norm(other) == pytest.approx(1.0, abs=1e-5)
+        assert np.abs(base - other).max() > 1e-2, kwargs
+
+
+def test_difference_removes_unchanged_pixels():
+    # Only the right arm moves in "wave": the template must be zero where the legs are.
+    mt = MotionTemplate(size=64, margin=0.0)
+    img = mt.image(render_clip("wave", 20))
+    assert img[-16:].max() == 0.0
+    assert img.max() > 0.0
+    overlay = MotionTemplate(size=64, margin=0.0, mode="overlay").image(render_clip("wave", 20))
+    assert overlay[-16:].max() > 0.0
+
+
+def test_still_and_empty_input():
+    mt = MotionTemplate()
+    still = np.repeat(render_clip("walk", 2)[:1], 10, axis=0)
+    with pytest.raises(StillMotionError, match="no motion in 10 frames"):
+        mt.transform(still)
+    with pytest.raises(InputError, match=r"no foreground pixels \(nobody in view\)"):
+        mt.transform(np.zeros((5, 40, 40), np.uint8))
+
+
+def test_windows_flag_still_parts_and_match_single_templates():
+    moving = render_clip("wave", 20)
+    still = np.repeat(moving[-1:], 10, axis=0)
+    empty = np.zeros_like(moving[:10])
+    clip = np.concatenate([moving, still, empty])
+    mt = MotionTemplate(size=32)
+    w = mt.windows(clip, length=8, stride=3)
+    assert w.starts.tolist() == list(range(0, clip.shape[0] - 8 + 1, 3))
+    assert w.templates.shape == (len(w.starts), 32 * 32) and w.length == 8
+    assert np.isfinite(w.templates).all()
+    assert not w.still[0] and w.still[-1]
+    np.testing.assert_allclose(w.templates[0], mt.transform(clip[0:8]), atol=1e-7)
+    assert (w.templates[w.still] == 0).all()
+    assert w.still[(w.starts >= 20) & (w.starts + 8 <= 30)].all()
+    assert w.still[w.starts >= 30].all()
+
+
+@pytest.mark.parametrize("bad, message", [
+    (np.zeros((5, 10), np.uint8), r"must have shape \(frames, height, width\), got shape \(5, 10\)"),
+    (np.zeros((5, 10, 10), np.float32), "must be bool or uint8 masks, got dtype float32"),
+    (np.zeros((1, 10, 10), np.uint8), "needs at least 2 frames, got 1"),
+    (np.zeros((4, 0, 10), np.uint8), "has empty frames"),
+    ("not an array", r"got shape \(\)"),
+])
+def test_bad_silhouettes(bad, message):
+    with pytest.raises(InputError, match=message):
+        MotionTemplate().transform(bad)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"size": 2}, "size must be >= 4, got 2"),
+    ({"size": 32.5}, "size must be an integer"),
+    ({"step": 0}, "step must be >= 1, got 0"),
+    ({"mode": "mhi"}, "mode must be one of"),
+    ({"filter": "canny"}, "filter must be one of"),
+    ({"weighting": "log"}, "weighting must be one of"),
+    ({"margin": -1}, "margin must be between 0 and 2"),
+    ({"min_motion": 1.5}, r"min_motion must be in \[0, 1\)"),
+    ({"change_threshold": 1.0}, r"change_threshold must be in \[0, 1\)"),
+    ({"smoothing": -1}, "smoothing must be between 0 and 8 pixels"),
+])
+def test_bad_parameters(kwargs, message):
+    with pytest.raises(InputError, match=message):
+        MotionTemplate(**kwargs)
+
+
+def test_too_short_for_step_and_window_length():
+    with pytest.raises(InputError, match="needs at least 4 frames, got 3"):
+        MotionTemplate(step=3).transform(render_clip("walk", 3))
+    with pytest.raises(InputError, match="length must be >= 2"):
+        MotionTemplate(step=1).windows(render_clip("walk", 10), length=1)
+    with pytest.raises(InputError, match="needs at least 12 frames, got 10"):
+        MotionTemplate().windows(render_clip("walk", 10), length=12)
+
+
+def test_params_round_trip():
+    mt = MotionTemplate(size=40, step=2, filter="log", weighting="recency")
+    assert MotionTemplate(**mt.get_params()).get_params() == mt.get_params()
+    assert "size=40" in repr(mt)
+
+
+def test_outline_jitter_is_not_motion(rng):
+    # A figure standing still whose outline flickers, as background subtraction gives.
+    still = np.repeat(render_clip("walk", 2)[:1], 12, axis=0)
+    ragged = still.copy()
+    kernel = np.ones((3, 3), np.uint8)
+    for t in range(len(ragged)):
+        band = cv2.dilate(ragged[t], kernel) ^ cv2.erode(ragged[t], kernel)
+        ragged[t] ^= band & (rng.random(band.shape) < 0.3).astype(np.uint8) * np.uint8(255)
+    with pytest.raises(StillMotionError):
+        MotionTemplate().transform(ragged)
+    # With no tolerance the flicker is taken for motion.
+    naive = MotionTemplate(change_threshold=0.0, smoothing=0.0, min_motion=0.0)
+    assert naive.transform(ragged).shape == (48 * 48,)

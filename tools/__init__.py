@@ -1,0 +1,1 @@
+"""Developer tools for a source checkout (not shipped in the extension)."""
