@@ -22,6 +22,7 @@ single-cell lookup and goes through SQL.
 """
 
 import heapq
+import os
 import sqlite3
 
 import numpy as np
@@ -113,7 +114,9 @@ class BTreeIndex:
         A key range with at most this many points is scanned directly rather
         than split further.
     path : str, default ":memory:"
-        SQLite file that holds the B-tree when the index is built on its own.
+        SQLite file that holds the B-tree when the index is built on its own
+        (it must not exist yet). A :class:`~.database.MotionDatabase` stores
+        its index in its own file instead.
 
     Attributes
     ----------
@@ -152,10 +155,11 @@ class BTreeIndex:
         ids = np.arange(Y.shape[0], dtype=np.int64) if ids is None else np.asarray(ids, np.int64)
         if ids.shape != (Y.shape[0],) or np.unique(ids).size != ids.size:
             raise InputError(f"ids must be {Y.shape[0]} unique integers")
+        if self.path != ":memory:" and os.path.exists(self.path):
+            raise InputError(f"index file {self.path!r} already exists; choose a new path")
         quantiser = Quantiser(self.n_digits, self.n_sections, self.section_width).fit(Y)
         conn = sqlite3.connect(self.path)
         with conn:
-            conn.execute("DROP TABLE IF EXISTS points")
             write_points(conn, "points", ids, quantiser.keys(Y), Y)
         return self.load(conn, "points", quantiser, Y.shape[1])
 

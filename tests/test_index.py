@@ -87,6 +87,8 @@ def test_points_live_in_an_sqlite_btree(tmp_path, rng):
     keys = np.array([r[0] for r in conn.execute("SELECT key FROM points ORDER BY id")])
     np.testing.assert_array_equal(keys, index.quantiser_.keys(points))
     assert (np.diff(index.keys_) >= 0).all()
+    with pytest.raises(InputError, match="already exists; choose a new path"):
+        BTreeIndex(path=str(tmp_path / "idx.sqlite")).fit(points)
 
 
 def test_quantiser_keys_digits_and_bounds(rng):
