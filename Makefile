@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template lint clean
+.PHONY: setup test demo bench bench-index bench-template lint clean assets docs
 
 setup: $(STAMP)
 
@@ -28,6 +28,13 @@ bench-index: setup
 
 bench-template: setup
 	$(PY) -m bench.template
+
+# Regenerate the bundled avatar .blend, then the contact sheet from it.
+assets: setup
+	$(PY) -m tools.make_assets
+
+docs: setup
+	$(PY) -m tools.contact_sheet
 
 lint: setup
 	$(PY) -m ruff check .

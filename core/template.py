@@ -87,12 +87,18 @@ class MotionTemplate:
         and falls from 64 up to the patent's 256, which resolve outline detail
         that differs between views and bodies; at 32 some small motions seen
         edge-on no longer register, at 48 every ring view does.
-    step : int, default 1
+    step : int, default 2
         Frame offset of the difference images: frame *t* against *t + step*.
+        At 24–30 fps a single frame moves a walking body seen from the front
+        by less than outline noise; every second frame registers it.
     mode : {"difference", "overlay"}, default "difference"
         Overlay difference images (claim 2) or the silhouettes themselves.
-    weighting : {"uniform", "recency"}, default "uniform"
-        Equal weights, or weights rising linearly with time (motion history).
+    weighting : {"uniform", "recency"}, default "recency"
+        Weights rising linearly with time (motion history), or equal weights.
+        A uniform overlay of differences is the same forwards and backwards,
+        so it cannot tell sitting down from standing up, or falling from
+        getting up; recency weighting can, at no cost in accuracy on
+        ``bench/template.py``.
     margin : float, default 0.1
         Border added around the figure's bounding box, as a fraction of its
         longer side.
@@ -100,9 +106,12 @@ class MotionTemplate:
         Edge filter applied to the resized template (claim 4).
     filter_sigma : float, default 1.0
         Gaussian sigma in template pixels for the LoG filter.
-    min_motion : float, default 0.01
-        A clip whose changed pixels, per difference image, are fewer than this
-        fraction of the mean silhouette area is "still" and has no template.
+    min_motion : float, default 0.003
+        A clip whose changed occupancy per difference image (measured on
+        frames averaged over three time steps) is under this fraction of the
+        mean figure area is "still" and has no template. Outline jitter of a
+        person standing still measures 0; a body sitting down seen from the
+        front, the slowest library motion, about 0.008.
     change_threshold : float, default 0.12
         Differences are taken between frames already resized to the template
         size (pixel values are occupancies in [0, 1]) and smoothed; a change
@@ -115,8 +124,8 @@ class MotionTemplate:
         chosen with ``bench/template.py`` and the outline-jitter test.
     """
 
-    def __init__(self, size=48, step=1, mode="difference", weighting="uniform",
-                 margin=0.1, filter=None, filter_sigma=1.0, min_motion=0.01,
+    def __init__(self, size=48, step=2, mode="difference", weighting="recency",
+                 margin=0.1, filter=None, filter_sigma=1.0, min_motion=0.003,
                  change_threshold=0.12, smoothing=0.8):
         self.size = size
         self.step = step
@@ -245,19 +254,9 @@ class MotionTemplate:
         frames = self._cropped_frames(sils)
         if frames is None:
             return None
-        # Occupancy at template resolution, so a one-pixel wobble of the outline
-        # at camera resolution is a small fraction and falls under change_threshold.
-        diffs = np.abs(frames[self.step:] - frames[:-self.step])
-        if self.smoothing > 0:
-            # Outline noise is spatially incoherent and averages out; a moving limb does not.
-            blur = _gauss_matrix(self.size, float(self.smoothing))
-            diffs = blur @ diffs @ blur.T
-        diffs[diffs < self.change_threshold] = 0.0
-        changed = float(diffs.sum())
-        mean_area = float(frames.sum()) / frames.shape[0]
-        if changed == 0.0 or changed / diffs.shape[0] < self.min_motion * mean_area:
+        if self._is_still(frames):
             return None
-
+        diffs = self._changes(frames)
         layers = diffs if self.mode == "difference" else frames
         n = layers.shape[0]
         if self.weighting == "recency":
@@ -269,6 +268,33 @@ class MotionTemplate:
         if not norm > 0.0:
             return None
         return (img / norm).astype(np.float32)
+
+    def _changes(self, frames):
+        """Difference images with the unchanged parts removed, (T - step, S, S).
+
+        Measured on occupancy at template resolution and smoothed, so a
+        one-pixel wobble of the outline at camera resolution stays under
+        change_threshold while a moving limb does not.
+        """
+        diffs = np.abs(frames[self.step:] - frames[:-self.step])
+        if self.smoothing > 0:
+            blur = _gauss_matrix(self.size, float(self.smoothing))
+            diffs = blur @ diffs @ blur.T
+        diffs[diffs < self.change_threshold] = 0.0
+        return diffs
+
+    def _is_still(self, frames):
+        """True when changed occupancy per difference is under min_motion of the figure.
+
+        Judged on frames averaged over three time steps: outline noise changes
+        at random from frame to frame and averages out, real motion does not.
+        """
+        if frames.shape[0] >= self.step + 3:
+            frames = (frames[:-2] + frames[1:-1] + frames[2:]) / np.float32(3.0)
+        diffs = self._changes(frames)
+        changed = float(diffs.sum())
+        mean_area = float(frames.sum()) / frames.shape[0]
+        return changed == 0.0 or changed / diffs.shape[0] < self.min_motion * mean_area
 
     def _cropped_frames(self, sils):
         """Crop every frame to the clip's square bounding box and resize to S×S.

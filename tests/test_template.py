@@ -51,7 +51,7 @@ def test_scale_invariance(motion):
 def test_direction_of_motion():
     right = ellipse_clip(velocity=(3, 0))
     up = ellipse_clip(start=(100, 130), velocity=(0, -3))
-    mt = MotionTemplate()
+    mt = MotionTemplate(weighting="uniform")
     assert cosine(mt.transform(right), mt.transform(up)) < 0.7
     # Uniform difference overlays cannot tell time's arrow; recency weighting can.
     np.testing.assert_allclose(mt.transform(right), mt.transform(right[::-1]), atol=1e-6)
@@ -63,8 +63,8 @@ def test_step_and_modes_change_the_template():
     # Not a side view of a walk: that clip is time-symmetric, so recency == uniform.
     clip = render_clip("walk", 24, 30)
     base = MotionTemplate().transform(clip)
-    for kwargs in ({"step": 2}, {"step": 3}, {"mode": "overlay"}, {"filter": "log"},
-                   {"filter": "sobel"}, {"weighting": "recency"}):
+    for kwargs in ({"step": 1}, {"step": 3}, {"mode": "overlay"}, {"filter": "log"},
+                   {"filter": "sobel"}, {"weighting": "uniform"}):
         other = MotionTemplate(**kwargs).transform(clip)
         assert np.isfinite(other).all()
         assert np.linalg.norm(other) == pytest.approx(1.0, abs=1e-5)
@@ -110,7 +110,7 @@ def test_windows_flag_still_parts_and_match_single_templates():
 @pytest.mark.parametrize("bad, message", [
     (np.zeros((5, 10), np.uint8), r"must have shape \(frames, height, width\), got shape \(5, 10\)"),
     (np.zeros((5, 10, 10), np.float32), "must be bool or uint8 masks, got dtype float32"),
-    (np.zeros((1, 10, 10), np.uint8), "needs at least 2 frames, got 1"),
+    (np.zeros((1, 10, 10), np.uint8), "needs at least 3 frames, got 1"),
     (np.zeros((4, 0, 10), np.uint8), "has empty frames"),
     ("not an array", r"got shape \(\)"),
 ])

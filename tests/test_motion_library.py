@@ -1,0 +1,75 @@
+"""The avatar's skeleton and motion library, checked in pure numpy."""
+
+import numpy as np
+import pytest
+
+from eigenmotion.core import InputError, rig
+from eigenmotion.core.motion_library import FPS, MOTION_IDS, build_clip, motion_spec
+from eigenmotion.core.posing import DOFS, NEUTRAL, compose, interpolate_keys
+from eigenmotion.core.rotations import axis_rotation, matrix_to_quaternion, quaternion_to_matrix
+
+PATENT_SIX = ("lift_heavy", "pick_up", "sit_hold_stomach", "cover_head", "walk", "fall")
+MORE = ("run", "jump", "wave_one_hand", "wave_both_hands", "sit_down", "stand_up", "bend")
+
+
+def test_skeleton_layout():
+    assert 20 <= len(rig.BONES) <= 25
+    seen = set()
+    for bone in rig.BONES:
+        assert bone.parent is None or bone.parent in seen, f"{bone.name} before its parent"
+        seen.add(bone.name)
+    heads, tails = rig.rest_arrays()
+    assert tails[:, 2].max() == pytest.approx(rig.HEIGHT)
+    for b in rig.BONES:
+        if b.name.endswith(".L"):
+            r = rig.BONES[rig.bone_index(b.name[:-2] + ".R")]
+            assert np.allclose(np.array(b.head) * [-1, 1, 1], r.head)
+            assert b.head[0] > 0  # left is +x; the avatar faces -y
+    assert tails[rig.bone_index("Toes.L"), 1] < 0  # toes point to -y
+
+
+def test_rotation_helpers_round_trip(rng):
+    m = axis_rotation("z", rng.uniform(-180, 180, 50)) @ axis_rotation("x", rng.uniform(-180, 180, 50))
+    np.testing.assert_allclose(quaternion_to_matrix(matrix_to_quaternion(m)), m, atol=1e-12)
+    np.testing.assert_allclose(axis_rotation("x", 90) @ [0, 0, -1], [0, 1, 0], atol=1e-12)
+
+
+@pytest.mark.parametrize("dof", [d[:-2] for d in DOFS if d.endswith("_l")])
+def test_sided_angles_mirror(dof):
+    pose = {f"{dof}_l": 35.0, f"{dof}_r": 35.0, "elbow_l": 30.0, "elbow_r": 30.0}
+    d = interpolate_keys(np.zeros(1), [(0.0, pose)])
+    heads, tails = rig.forward_kinematics(compose(d), np.zeros((1, 3)))
+    for i, b in enumerate(rig.BONES):
+        if b.name.endswith(".L"):
+            j = rig.bone_index(b.name[:-2] + ".R")
+            np.testing.assert_allclose(tails[0, i] * [-1, 1, 1], tails[0, j], atol=1e-12)
+
+
+def test_library_has_the_patent_motions_and_more():
+    assert set(PATENT_SIX + MORE) <= set(MOTION_IDS)
+    for motion_id in MOTION_IDS:
+        spec = motion_spec(motion_id)
+        assert 1.0 <= spec.duration <= 4.0, motion_id
+        assert spec.label and spec.description
+    assert motion_spec("walk").loops and motion_spec("walk").root_motion
+    with pytest.raises(InputError, match="unknown library motion 'moonwalk'"):
+        motion_spec("moonwalk")
+
+
+@pytest.mark.parametrize("motion_id", MOTION_IDS)
+def test_clip_is_finite_grounded_and_rigid(motion_id):
+    clip = build_clip(motion_id)
+    assert clip.fps == FPS and clip.n_frames == round(clip.spec.duration * FPS) + 1
+    assert np.isfinite(clip.deltas).all() and np.isfinite(clip.root).all()
+    heads, tails = rig.forward_kinematics(clip.deltas, clip.root)
+    rh, rt = rig.rest_arrays()
+    np.testing.assert_allclose(np.linalg.norm(tails - heads, axis=-1),
+                               np.broadcast_to(np.linalg.norm(rt - rh, axis=-1), heads.shape[:2]),
+                               atol=1e-9)
+    pts, radii = rig.probe_points(clip.deltas, heads, tails)
+    assert (pts[..., 2] - radii).min() > -1e-6  # nothing below the floor
+
+
+def test_poses_start_at_rest_stance():
+    d = interpolate_keys(np.zeros(1), [(0.0, {})])
+    assert {k: float(v[0]) for k, v in d.items()} == NEUTRAL
