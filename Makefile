@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template lint clean assets docs
+.PHONY: setup test demo bench bench-index bench-template bench-build lint clean assets docs
 
 setup: $(STAMP)
 
@@ -21,13 +21,16 @@ test: setup
 demo: setup
 	./eigenmotion demo
 
-bench: bench-index bench-template
+bench: bench-index bench-template bench-build
 
 bench-index: setup
 	$(PY) -m bench.index
 
 bench-template: setup
 	$(PY) -m bench.template
+
+bench-build: setup
+	$(PY) -m bench.build
 
 # Regenerate the bundled avatar .blend, then the contact sheet from it.
 assets: setup

@@ -26,6 +26,50 @@ def _cmd_info(args):
     return 0
 
 
+def _floats(text):
+    try:
+        return tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def _names(text):
+    return tuple(v.strip() for v in text.split(",") if v.strip())
+
+
+def build_options(args):
+    """:class:`BuildOptions` from parsed ``build`` arguments (shared with the operator's test)."""
+    from .addon.database_build import BuildOptions
+
+    template = {"size": args.size, "step": args.step,
+                "filter": None if args.filter == "none" else args.filter}
+    components = int(args.components) if args.components >= 1 else args.components
+    return BuildOptions(
+        output=args.out, avatar=args.avatar, variants=args.variants, actions=args.actions,
+        library=not args.no_library, bvh=tuple(args.bvh), bvh_window=args.bvh_window,
+        bvh_stride=args.bvh_stride,
+        n_azimuths=args.azimuths, elevations=args.elevations, distance=args.distance,
+        lens=args.lens, resolution=args.resolution, template=template,
+        n_components=components, n_digits=args.digits, n_sections=args.sections)
+
+
+def _cmd_build(args):
+    import bpy
+
+    from .addon.database_build import build
+
+    if args.blend:
+        bpy.ops.wm.open_mainfile(filepath=args.blend)
+
+    def show(step):
+        print(f"[{step.done:>4}/{step.total}] {step.message}", flush=True)
+
+    report = build(build_options(args), progress=None if args.quiet else show)
+    print(f"wrote {report.path}: {report.entries} entries, {len(report.motions)} motions, "
+          f"{report.views} views, {report.silhouettes} silhouettes in {report.seconds:.1f} s")
+    return 0
+
+
 def _cmd_demo(args):
     from .demo import print_demo, run_demo
 
@@ -44,6 +88,39 @@ def build_parser():
     info.add_argument("database", help="path of a .sqlite motion database")
     info.add_argument("--json", action="store_true", help="print JSON instead of text")
     info.set_defaults(func=_cmd_info)
+
+    b = sub.add_parser("build", help="film the avatar's motions with the camera ring into a database",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    b.add_argument("--out", required=True, help="motion database file to write (.sqlite)")
+    b.add_argument("--blend", default="", help="open this .blend first (./eigenmotion only; "
+                   "inside Blender the open file is used)")
+    b.add_argument("--avatar", default="", help="armature object to film; empty: the bundled avatar")
+    b.add_argument("--variants", type=_names, default=("average",),
+                   help="comma-separated body variants (shape keys): average, slim, heavy")
+    b.add_argument("--actions", type=_names, default=(),
+                   help="comma-separated action names or library motion ids; empty: the whole library")
+    b.add_argument("--no-library", action="store_true",
+                   help="with no --actions, do not film the bundled library (only --bvh)")
+    b.add_argument("--bvh", action="append", default=[], metavar="[MOTION=]PATH[:START-END]",
+                   help="BVH file or folder to retarget onto the avatar and film (repeatable)")
+    b.add_argument("--bvh-window", type=int, default=0,
+                   help="cut BVH takes into windows of this many frames at 30 fps (0: whole take)")
+    b.add_argument("--bvh-stride", type=int, default=0, help="frames between BVH windows (0: window)")
+    b.add_argument("--azimuths", type=int, default=12, help="ring cameras per elevation")
+    b.add_argument("--elevations", type=_floats, default=(0.0, 30.0),
+                   help="comma-separated camera elevations in degrees (positive looks down)")
+    b.add_argument("--distance", type=float, default=0.0, help="ring radius in metres; 0 fits the motions")
+    b.add_argument("--lens", type=float, default=35.0, help="focal length in mm (36 mm sensor)")
+    b.add_argument("--resolution", type=int, default=160, help="silhouette size in pixels (square)")
+    b.add_argument("--size", type=int, default=48, help="template size")
+    b.add_argument("--step", type=int, default=2, help="frame step of the difference images")
+    b.add_argument("--filter", choices=("none", "log", "sobel"), default="none", help="template filter")
+    b.add_argument("--components", type=float, default=0.95,
+                   help="eigenspace: explained-variance fraction (< 1) or component count (>= 1)")
+    b.add_argument("--digits", type=int, default=8, help="B-tree key digits")
+    b.add_argument("--sections", type=int, default=8, help="sections per key digit")
+    b.add_argument("--quiet", action="store_true", help="no progress lines")
+    b.set_defaults(func=_cmd_build)
 
     demo = sub.add_parser("demo", help="run the core pipeline end to end on generated data")
     demo.add_argument("--out", default="build/demo", help="output folder (default: build/demo)")

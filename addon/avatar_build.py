@@ -150,27 +150,35 @@ def local_rotations(arm, deltas):
 def key_motion(arm, motion_id):
     """Create the action of one library motion on ``arm`` (frames 1..n)."""
     clip = build_clip(motion_id)
-    action = bpy.data.actions.new(ACTION_PREFIX + motion_id)
-    action.use_fake_user = True
     spec = clip.spec
-    action["eigenmotion"] = {
-        "id": spec.id, "label": spec.label, "description": spec.description, "fps": clip.fps,
-        "loops": spec.loops, "root_motion": spec.root_motion,
-        "frame_start": 1, "frame_end": clip.n_frames,
-    }
+    meta = {"id": spec.id, "label": spec.label, "description": spec.description, "fps": clip.fps,
+            "loops": spec.loops, "root_motion": spec.root_motion}
+    return key_clip(arm, ACTION_PREFIX + motion_id, clip.deltas, clip.root, clip.fps, meta)
+
+
+def key_clip(arm, name, deltas, root, fps, meta):
+    """Key world-delta rotations (T, n_bones, 3, 3) and a root path (T, 3) as a new action.
+
+    Returns (action, slot); the action's ``eigenmotion`` property is ``meta``
+    plus its frame range and fps.
+    """
+    action = bpy.data.actions.new(name)
+    action.use_fake_user = True
+    n = int(deltas.shape[0])
+    action["eigenmotion"] = {**meta, "fps": float(fps), "frame_start": 1, "frame_end": n}
     slot, new_fcurve = _fcurve_maker(action, arm)
-    frames = np.arange(1, clip.n_frames + 1, dtype=np.float64)
-    quats = local_rotations(arm, clip.deltas)
-    for i, name in enumerate(rig.BONE_NAMES):
+    frames = np.arange(1, n + 1, dtype=np.float64)
+    quats = local_rotations(arm, deltas)
+    for i, bone in enumerate(rig.BONE_NAMES):
         for c in range(4):
-            _set_keys(new_fcurve, f'pose.bones["{name}"].rotation_quaternion', c, name, frames,
+            _set_keys(new_fcurve, f'pose.bones["{bone}"].rotation_quaternion', c, bone, frames,
                       quats[:, i, c])
     hips_rest = np.array(arm.data.bones["Hips"].matrix_local)[:3, :3]
-    loc = clip.root @ hips_rest  # armature-space offset → Hips' rest frame
+    loc = root @ hips_rest  # armature-space offset → Hips' rest frame
     for c in range(3):
         _set_keys(new_fcurve, 'pose.bones["Hips"].location', c, "Hips", frames, loc[:, c])
     action.use_frame_range = True
-    action.frame_start, action.frame_end = 1, clip.n_frames
+    action.frame_start, action.frame_end = 1, n
     return action, slot
 
 

@@ -26,7 +26,11 @@ class EIGENMOTION_PT_database(_EigenmotionPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.eigenmotion
         layout.prop(settings, "database_path", text="")
-        layout.operator("eigenmotion.inspect_database", icon="VIEWZOOM")
+        row = layout.row(align=True)
+        row.operator("eigenmotion.build_database", icon="RENDER_ANIMATION")
+        row.operator("eigenmotion.inspect_database", icon="VIEWZOOM")
+        if settings.build_status:
+            layout.label(text=settings.build_status)
         if settings.database_status:
             box = layout.box()
             box.label(text=settings.database_status)
@@ -34,4 +38,31 @@ class EIGENMOTION_PT_database(_EigenmotionPanel, bpy.types.Panel):
                 box.label(text=settings.database_motions)
 
 
-CLASSES = (EIGENMOTION_PT_main, EIGENMOTION_PT_database)
+class EIGENMOTION_PT_build(_EigenmotionPanel, bpy.types.Panel):
+    bl_idname = "EIGENMOTION_PT_build"
+    bl_label = "Build Options"
+    bl_parent_id = "EIGENMOTION_PT_database"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.eigenmotion
+        layout.use_property_split = True
+        layout.prop(settings, "avatar")
+        row = layout.row(align=True, heading="Variants")
+        for v in ("average", "slim", "heavy"):
+            row.prop(settings, f"variant_{v}", toggle=True)
+        layout.prop(settings, "actions")
+        col = layout.column(heading="Camera Ring")
+        col.prop(settings, "ring_azimuths")
+        col.prop(settings, "ring_elevations")
+        col.prop(settings, "ring_distance")
+        col.prop(settings, "ring_lens")
+        col.prop(settings, "silhouette_resolution")
+        col = layout.column(heading="Template")
+        col.prop(settings, "template_size")
+        col.prop(settings, "template_step")
+        col.prop(settings, "template_filter")
+
+
+CLASSES = (EIGENMOTION_PT_main, EIGENMOTION_PT_database, EIGENMOTION_PT_build)

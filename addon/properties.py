@@ -1,7 +1,18 @@
 """Scene settings of Eigenmotion, one PropertyGroup under ``scene.eigenmotion``."""
 
 import bpy
-from bpy.props import IntProperty, PointerProperty, StringProperty
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+
+def _is_armature(_self, obj):
+    return obj.type == "ARMATURE"
 
 
 class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
@@ -19,6 +30,43 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
         name="Motions", description="Motion ids in the inspected database", default="")
     database_status: StringProperty(
         name="Status", description="Result of the last inspection", default="")
+
+    # -- database build -----------------------------------------------------
+    avatar: PointerProperty(
+        name="Avatar", type=bpy.types.Object, poll=_is_armature,
+        description="Armature to film (with the meshes it deforms); empty: the bundled avatar")
+    variant_average: BoolProperty(name="Average", default=True,
+                                  description="Film the average body")
+    variant_slim: BoolProperty(name="Slim", default=False,
+                               description="Also film the 'slim' shape-key variant")
+    variant_heavy: BoolProperty(name="Heavy", default=False,
+                                description="Also film the 'heavy' shape-key variant")
+    actions: StringProperty(
+        name="Actions", default="",
+        description="Comma-separated action names or library motion ids; empty: the whole library")
+    ring_azimuths: IntProperty(name="Azimuths", default=12, min=1, max=72,
+                               description="Ring cameras per elevation, at equal angles")
+    ring_elevations: StringProperty(
+        name="Elevations", default="0, 30",
+        description="Comma-separated camera elevations in degrees (positive: looking down)")
+    ring_distance: FloatProperty(name="Distance", default=0.0, min=0.0, unit="LENGTH",
+                                 description="Ring radius; 0 fits every motion in view")
+    ring_lens: FloatProperty(name="Focal Length", default=35.0, min=1.0, max=500.0,
+                             description="Ring cameras' focal length (mm, 36 mm sensor)")
+    silhouette_resolution: IntProperty(name="Resolution", default=160, min=32, max=1024,
+                                       description="Silhouette size in pixels (square)")
+    template_size: IntProperty(name="Template Size", default=48, min=8, max=256,
+                               description="Side of the motion template image")
+    template_step: IntProperty(name="Frame Step", default=2, min=1, max=6,
+                               description="Difference images compare frames t and t + step")
+    template_filter: EnumProperty(
+        name="Filter", default="none",
+        items=[("none", "None", "No edge filter"), ("log", "LoG", "Laplacian of Gaussian"),
+               ("sobel", "Sobel", "Sobel gradient magnitude")],
+        description="Edge filter applied to each template")
+    build_progress: FloatProperty(name="Progress", default=0.0, min=0.0, max=1.0,
+                                  subtype="FACTOR")
+    build_status: StringProperty(name="Build Status", default="")
 
 
 def attach():

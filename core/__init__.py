@@ -13,6 +13,7 @@ The patent's method (JP 2008-165580) in five pieces:
 from .database import Entry, MotionDatabase, build_database
 from .eigenspace import Eigenspace
 from .errors import (
+    CancelledError,
     DatabaseError,
     EigenmotionError,
     InputError,
@@ -26,6 +27,7 @@ from .template import MotionTemplate, WindowedTemplates
 
 __all__ = [
     "BTreeIndex",
+    "CancelledError",
     "DatabaseError",
     "Eigenspace",
     "EigenmotionError",

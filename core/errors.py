@@ -12,6 +12,7 @@ __all__ = [
     "StillMotionError",
     "NotFittedError",
     "DatabaseError",
+    "CancelledError",
 ]
 
 
@@ -37,3 +38,7 @@ class NotFittedError(EigenmotionError, RuntimeError):
 
 class DatabaseError(EigenmotionError, OSError):
     """A motion database file is missing, unreadable, corrupt or incompatible."""
+
+
+class CancelledError(EigenmotionError):
+    """The user stopped a long operation; nothing was written."""

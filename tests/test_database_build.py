@@ -1,0 +1,232 @@
+"""Database build in Blender: projection and silhouettes against Blender, operator = CLI, bad input."""
+
+import pathlib
+
+import numpy as np
+import pytest
+
+from eigenmotion import cli
+from eigenmotion.core import CancelledError, InputError, MotionDatabase
+from eigenmotion.core.camera import PinholeCamera, ring_poses
+from eigenmotion.core.raster import ClosedMeshRasteriser, rasterise_views
+
+ASSET = pathlib.Path(__file__).resolve().parents[1] / "assets" / "eigenmotion_avatar.blend"
+
+
+def _matrix(rows):
+    import mathutils  # only importable once bpy is (the blend fixture)
+
+    return mathutils.Matrix(rows)
+
+
+def scene_state(bpy):
+    ring = bpy.data.collections.get("Eigenmotion Ring")
+    ring_objects = {o.name for o in ring.objects} if ring else set()
+    return (sorted(o.name for o in bpy.data.objects if o.name not in ring_objects),
+            sorted(a.name for a in bpy.data.actions), sorted(m.name for m in bpy.data.meshes),
+            sorted(c.name for c in bpy.data.collections if c.name != "Eigenmotion Ring"),
+            bpy.context.scene.frame_current)
+
+
+@pytest.mark.parametrize("fit, res, shift", [
+    ("AUTO", (128, 96), (0.05, 0.1)), ("AUTO", (96, 128), (0.1, -0.05)),
+    ("VERTICAL", (200, 100), (0.03, 0.1)), ("HORIZONTAL", (100, 200), (0.2, 0.1)),
+])
+def test_projection_matches_blender(blend, fit, res, shift):
+    from bpy_extras.object_utils import world_to_camera_view
+
+    bpy = blend
+    scene = bpy.context.scene
+    data = bpy.data.cameras.new("cam")
+    cam = bpy.data.objects.new("cam", data)
+    scene.collection.objects.link(cam)
+    rng = np.random.default_rng(7)
+    for view in ring_poses((0, 0, 1), 4.0, 8, (0, 30, -20))[::5]:
+        cam.matrix_world = _matrix(view.matrix_world.tolist())
+        data.lens, data.sensor_fit, data.sensor_width, data.sensor_height = 35, fit, 36, 24
+        data.shift_x, data.shift_y = shift
+        scene.render.resolution_x, scene.render.resolution_y = res
+        scene.render.resolution_percentage = 100
+        bpy.context.view_layer.update()
+        model = PinholeCamera(np.array(cam.matrix_world), 35, 36, 24, fit, res, shift)
+        pts = rng.normal(size=(30, 3)) * 0.5 + [0, 0, 1]
+        xy, depth = model.project(pts)
+        ref = np.array([world_to_camera_view(scene, cam, __import__('mathutils').Vector(p))[:] for p in pts])
+        np.testing.assert_allclose(xy, np.column_stack([ref[:, 0] * res[0], (1 - ref[:, 1]) * res[1]]),
+                                   atol=1e-3)
+        np.testing.assert_allclose(depth, ref[:, 2], atol=1e-5)
+
+
+def test_silhouettes_match_blender_render(blend, tmp_path):
+    """Workbench render (alpha, no anti-aliasing) is the oracle of our rasterisers."""
+    import cv2
+
+    from eigenmotion.addon import avatar_build as ab
+
+    bpy = blend
+    bpy.ops.wm.open_mainfile(filepath=str(ASSET))
+    scene = bpy.context.scene
+    arm, body = bpy.data.objects[ab.ARMATURE_NAME], bpy.data.objects[ab.BODY_NAME]
+    data = bpy.data.cameras.new("oracle")
+    cam = bpy.data.objects.new("oracle", data)
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.render.film_transparent = True
+    scene.display.render_aa = "OFF"
+    scene.render.resolution_x = scene.render.resolution_y = 128
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_mode = "RGBA"
+    _, tris = ab.mesh_arrays(body.data)
+    fast = ClosedMeshRasteriser(tris)
+    ious = []
+    for motion, frame in (("fall", 30), ("pick_up", 30), ("wave_both_hands", 40), ("walk", 10)):
+        ab.assign_action(arm, bpy.data.actions[ab.ACTION_PREFIX + motion])
+        scene.frame_set(frame)
+        verts = ab.evaluated_vertices(body)
+        for view in ring_poses((0, 0, 0.8), 4.5, 4, (0, 35))[::3]:
+            cam.matrix_world = _matrix(view.matrix_world.tolist())
+            bpy.context.view_layer.update()
+            scene.render.filepath = str(tmp_path / "oracle.png")
+            bpy.ops.render.render(write_still=True)
+            alpha = cv2.imread(scene.render.filepath, cv2.IMREAD_UNCHANGED)[..., 3] > 127
+            model = PinholeCamera(np.array(cam.matrix_world), data.lens, data.sensor_width,
+                                  data.sensor_height, data.sensor_fit, (128, 128))
+            ours = fast.render_cameras(verts, [model], (128, 128))[0] > 0
+            per_triangle = rasterise_views(model.project(verts)[0][None], tris, (128, 128))[0] > 0
+            np.testing.assert_array_equal(ours, per_triangle)
+            ious.append((ours & alpha).sum() / (ours | alpha).sum())
+    assert min(ious) >= 0.98, ious
+
+
+def small_build_args(out):
+    return ["build", "--out", str(out), "--actions", "walk,fall,cover_head", "--azimuths", "4",
+            "--elevations", "0,30", "--resolution", "96", "--quiet"]
+
+
+def test_operator_and_cli_build_identical_databases(blend, tmp_path):
+    bpy = blend
+    before = scene_state(bpy)
+    assert cli.main(small_build_args(tmp_path / "cli.sqlite")) == 0
+    assert scene_state(bpy) == before  # only the ring collection is added
+    ring = bpy.data.collections["Eigenmotion Ring"]
+    assert len([o for o in ring.objects if o.type == "CAMERA"]) == 8
+    s = bpy.context.scene.eigenmotion
+    s.database_path = str(tmp_path / "op.sqlite")
+    s.actions, s.ring_azimuths, s.ring_elevations, s.silhouette_resolution = \
+        "walk,fall,cover_head", 4, "0, 30", 96
+    assert bpy.ops.eigenmotion.build_database() == {"FINISHED"}
+    assert s.build_status.startswith("24 entries, 3 motions, 8 views")
+    with MotionDatabase.load(tmp_path / "cli.sqlite") as a, MotionDatabase.load(tmp_path / "op.sqlite") as b:
+        assert a.entries == b.entries and len(a) == 24
+        np.testing.assert_array_equal(a.coordinates(), b.coordinates())
+        np.testing.assert_array_equal(a.eigenspace.components_, b.eigenspace.components_)
+        assert {e.motion for e in a.entries} == {"walk", "fall", "cover_head"}
+        assert {(e.azimuth_deg, e.elevation_deg) for e in a.entries} == \
+            {(az, el) for az in (0.0, 90.0, 180.0, 270.0) for el in (0.0, 30.0)}
+
+
+def test_cancel_writes_nothing_and_restores_the_scene(blend, tmp_path):
+    from eigenmotion.addon.database_build import BuildOptions, build
+
+    before = scene_state(blend)
+    out = tmp_path / "cancelled.sqlite"
+    steps = []
+    with pytest.raises(CancelledError, match="nothing was written"):
+        build(BuildOptions(output=str(out), actions=("walk", "fall"), n_azimuths=2),
+              progress=steps.append, should_cancel=lambda: len(steps) >= 2)
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+    assert scene_state(blend) == before
+
+
+def _custom_rig(bpy, with_mesh=True, moving=True):
+    """A two-bone 'tail' armature with a box mesh: a non-human rig."""
+    arm_data = bpy.data.armatures.new("TailRig")
+    arm = bpy.data.objects.new("Tail", arm_data)
+    bpy.context.scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode="EDIT")
+    root = arm_data.edit_bones.new("root")
+    root.head, root.tail = (0, 0, 0.2), (0, 0, 0.8)
+    tip = arm_data.edit_bones.new("tip")
+    tip.head, tip.tail, tip.parent = (0, 0, 0.8), (0, 0, 1.4), root
+    bpy.ops.object.mode_set(mode="OBJECT")
+    if with_mesh:
+        import bmesh
+
+        mesh = bpy.data.meshes.new("TailMesh")
+        bm = bmesh.new()
+        bmesh.ops.create_cube(bm, size=1.0)
+        for v in bm.verts:
+            v.co = (v.co.x * 0.2, v.co.y * 0.2, (v.co.z + 0.5) * 1.2 + 0.2)
+        bm.to_mesh(mesh)
+        bm.free()
+        obj = bpy.data.objects.new("TailBody", mesh)
+        bpy.context.scene.collection.objects.link(obj)
+        group = obj.vertex_groups.new(name="tip")
+        group.add([v.index for v in mesh.vertices if v.co.z > 0.8], 1.0, "REPLACE")
+        group = obj.vertex_groups.new(name="root")
+        group.add([v.index for v in mesh.vertices if v.co.z <= 0.8], 1.0, "REPLACE")
+        obj.parent = arm
+        obj.modifiers.new("Armature", "ARMATURE").object = arm
+    action = bpy.data.actions.new("TailWag")
+    arm.animation_data_create()
+    arm.animation_data.action = action
+    pb = arm.pose.bones["root"]
+    pb.rotation_mode = "XYZ"
+    for frame, angle in ((1, 0.0), (12, 0.6 if moving else 0.0), (24, 0.0)):
+        pb.rotation_euler = (0.0, angle, 0.0)
+        pb.keyframe_insert("rotation_euler", frame=frame)
+    return arm, action
+
+
+def test_builds_a_non_human_rig(blend, tmp_path):
+    arm, action = _custom_rig(blend)
+    out = tmp_path / "tail.sqlite"
+    assert cli.main(["build", "--out", str(out), "--avatar", "Tail", "--actions", "TailWag",
+                     "--azimuths", "6", "--elevations", "0", "--quiet"]) == 0
+    with MotionDatabase.load(out) as db:
+        assert db.motions == ["TailWag"] and 1 <= len(db) <= 6
+    assert arm.animation_data.action == action
+
+
+@pytest.mark.parametrize("case, message", [
+    ("not_armature", "'Cube' is not an armature object in this file"),
+    ("no_mesh", "armature 'Tail' deforms no mesh"),
+    ("still", "action 'TailWag' does not move: no camera sees any motion"),
+    ("unwritable", "folder '/nonexistent/folder' does not exist"),
+    ("no_cameras", "the camera ring needs at least one azimuth"),
+    ("no_action", "no action named 'Moonwalk' in this file or the bundled library"),
+])
+def test_bad_input_is_reported_and_nothing_is_left(blend, tmp_path, capsys, case, message):
+    from eigenmotion.addon.database_build import BuildOptions, build
+
+    bpy = blend
+    out = tmp_path / "bad.sqlite"
+    opts = {"output": str(out), "avatar": "Tail", "actions": ("TailWag",), "n_azimuths": 4,
+            "elevations": (0.0,)}
+    if case == "not_armature":
+        mesh = bpy.data.meshes.new("Cube")
+        bpy.context.scene.collection.objects.link(bpy.data.objects.new("Cube", mesh))
+        opts["avatar"] = "Cube"
+    else:
+        _custom_rig(bpy, with_mesh=case != "no_mesh", moving=case != "still")
+    if case == "unwritable":
+        opts["output"] = "/nonexistent/folder/db.sqlite"
+    if case == "no_cameras":
+        opts["n_azimuths"] = 0
+    if case == "no_action":
+        opts["actions"] = ("Moonwalk",)
+    before = scene_state(bpy)
+    with pytest.raises(InputError, match=message):
+        build(BuildOptions(**opts))
+    assert not out.exists()
+    assert scene_state(bpy) == before
+    capsys.readouterr()
+    cli_args = ["build", "--out", opts["output"], "--avatar", opts["avatar"], "--actions",
+                ",".join(opts["actions"]), "--azimuths", str(opts["n_azimuths"]),
+                "--elevations", "0", "--quiet"]
+    assert cli.main(cli_args) == 2
+    assert message.replace("\\", "") in capsys.readouterr().err
+    assert not out.exists()
