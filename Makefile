@@ -18,8 +18,12 @@ $(STAMP): requirements.txt
 test: setup
 	$(PY) -m pytest
 
+# The core pipeline on generated data, then the main job so far: the default
+# motion database filmed from the bundled avatar.
 demo: setup
 	./eigenmotion demo
+	./eigenmotion build --out build/demo/library.sqlite
+	./eigenmotion info build/demo/library.sqlite
 
 bench: bench-index bench-template bench-build
 

@@ -19,7 +19,7 @@ import bpy
 import numpy as np
 
 from ..core import rig
-from ..core.camera import fit_distance
+from ..core.camera import fit_distance, project_many
 from ..core.database import Entry, build_database
 from ..core.errors import CancelledError, InputError, StillMotionError
 from ..core.raster import ClosedMeshRasteriser, rasterise_views
@@ -157,8 +157,6 @@ def _silhouettes(meshes, rasterisers, cameras, shape):
         if fast is not None:
             masks |= fast.render_cameras(verts, cameras, shape)
         else:
-            from ..core.camera import project_many
-
             masks |= rasterise_views(project_many(cameras, verts), tris, shape)
     return masks
 
@@ -259,6 +257,9 @@ def iter_build(options):
                 count += clip.shape[0] * clip.shape[1]
                 fps = float(action["eigenmotion"]["fps"]) if action.get("eigenmotion") else \
                     scene.render.fps / scene.render.fps_base
+                # Appended library actions may be renamed ("EM_walk.001"); record the real name.
+                source_name = avatar_build.ACTION_PREFIX + motion_id if action in library \
+                    else action.name
                 moved = 0
                 for v, (az, el) in enumerate(views):
                     try:
@@ -267,8 +268,8 @@ def iter_build(options):
                         continue  # the motion is not visible from this camera
                     except InputError as exc:
                         raise InputError(f"action {action.name!r}: {exc}") from exc
-                    entries.append(Entry(motion_id, action.name, frames.start, frames.stop - 1, fps,
-                                         float(az), float(el)))
+                    entries.append(Entry(motion_id, source_name, frames.start, frames.stop - 1,
+                                         fps, float(az), float(el)))
                     moved += 1
                 if moved == 0:
                     raise InputError(f"action {action.name!r} does not move: no camera sees any motion")
