@@ -89,9 +89,7 @@ def _gait(t, period, hip_amp, knee_stance, clearance, lean, arm_amp, elbow, twis
     the sagittal plane); contact is at the extremes of the hip swing."""
     phi = 2 * np.pi * t / period
     d = interpolate_keys(t, [(0.0, pose(elbow=elbow, pitch=lean))])
-    thigh, shin = (np.linalg.norm(np.subtract(rig.BONES[rig.bone_index(n)].tail,
-                                              rig.BONES[rig.bone_index(n)].head))
-                   for n in ("UpperLeg.L", "LowerLeg.L"))
+    thigh, shin = rig.bone_length("UpperLeg.L"), rig.bone_length("LowerLeg.L")
     hip = {"l": hip_amp * np.sin(phi), "r": -hip_amp * np.sin(phi)}
     swing = {"l": np.cos(phi) > 0, "r": np.cos(phi) <= 0}
     lift = clearance * np.abs(np.cos(phi)) ** 0.7
@@ -291,8 +289,3 @@ def build_clip(motion_id, fps=FPS):
     deltas = compose(d)
     root = solve_root(deltas, d, ground=spec.ground, plant=plant, lift=lift)
     return MotionClip(spec, deltas, root, fps)
-
-
-def rest_clip(n_frames=2):
-    """The rest pose held still (for tests and previews)."""
-    return np.broadcast_to(np.eye(3), (n_frames, len(rig.BONES), 3, 3)).copy()

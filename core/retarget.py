@@ -182,10 +182,7 @@ def retarget_positions(joints, bone_map, fps, out_fps=30.0):
     # Scale by leg length; the hips' head sits 2 cm above the hip joints' midpoint.
     src_leg = np.mean([np.linalg.norm(lm[f"hip_{x}"][0] - lm[f"knee_{x}"][0]) +
                        np.linalg.norm(lm[f"knee_{x}"][0] - lm[f"ankle_{x}"][0]) for x in "lr"])
-    ours = np.linalg.norm(np.subtract(rig.BONES[rig.bone_index("UpperLeg.L")].tail,
-                                      rig.BONES[rig.bone_index("UpperLeg.L")].head)) + \
-        np.linalg.norm(np.subtract(rig.BONES[rig.bone_index("LowerLeg.L")].tail,
-                                   rig.BONES[rig.bone_index("LowerLeg.L")].head))
+    ours = rig.bone_length("UpperLeg.L") + rig.bone_length("LowerLeg.L")
     if not src_leg > 0:
         raise InputError("the source legs have zero length in the first frame")
     mid = (lm["hip_l"] + lm["hip_r"]) / 2 * (ours / src_leg)

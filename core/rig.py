@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["Bone", "BONES", "BONE_NAMES", "HEIGHT", "HINGES", "PROBES", "forward_kinematics",
-           "probe_points", "bone_index"]
+           "probe_points", "bone_index", "bone_length", "rest_arrays"]
 
 HEIGHT = 1.75
 
@@ -90,6 +90,12 @@ FOOT_PROBES = 16  # the first sixteen probes are the soles
 def bone_index(name):
     """Row of a bone in :data:`BONES`."""
     return _INDEX[name]
+
+
+def bone_length(name):
+    """Rest length of a bone in metres."""
+    bone = BONES[_INDEX[name]]
+    return float(np.linalg.norm(np.subtract(bone.tail, bone.head)))
 
 
 def rest_arrays():

@@ -43,9 +43,10 @@ def test_build_and_validate_zip(tmp_path):
     assert valid.returncode == 0, valid.stdout + valid.stderr
     names = set(zipfile.ZipFile(zip_path).namelist())
     for required in ("__init__.py", "blender_manifest.toml", "cli.py", "core/index.py",
-                     "core/database.py", "addon/__init__.py", "addon/operators.py"):
+                     "core/database.py", "addon/__init__.py", "addon/operators.py",
+                     "assets/eigenmotion_avatar.blend"):
         assert required in names
     for name in names:
         top = name.split("/")[0]
-        assert top not in {"tests", "bench", "tools", ".ci", ".venv", "build", ".git"}, name
+        assert top not in {"tests", "bench", "tools", "docs", ".ci", ".venv", "build", ".git"}, name
         assert not name.endswith(".pyc") and name not in {"Makefile", "eigenmotion"}, name
