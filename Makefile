@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build lint clean assets docs
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture lint clean assets docs
 
 setup: $(STAMP)
 
@@ -25,7 +25,7 @@ demo: setup
 	./eigenmotion build --out build/demo/library.sqlite
 	./eigenmotion info build/demo/library.sqlite
 
-bench: bench-index bench-template bench-build
+bench: bench-index bench-template bench-build bench-capture
 
 bench-index: setup
 	$(PY) -m bench.index
@@ -35,6 +35,11 @@ bench-template: setup
 
 bench-build: setup
 	$(PY) -m bench.build
+
+# Needs ../shared/data/le2i and the default database (make demo writes it).
+bench-capture: setup
+	test -f build/demo/library.sqlite || ./eigenmotion build --out build/demo/library.sqlite --quiet
+	$(PY) -m bench.capture
 
 # Regenerate the bundled avatar .blend, then the contact sheet from it.
 assets: setup

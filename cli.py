@@ -13,7 +13,7 @@ import argparse
 import json
 import sys
 
-from .core.errors import EigenmotionError
+from .core.errors import EigenmotionError, InputError
 
 __all__ = ["main", "build_parser"]
 
@@ -70,6 +70,32 @@ def _cmd_build(args):
     return 0
 
 
+def _cmd_capture(args):
+    from .core.capture_service import capture_video, write_json
+
+    plate = None
+    if args.plate:
+        import cv2
+
+        plate = cv2.imread(args.plate, cv2.IMREAD_COLOR)
+        if plate is None:
+            raise InputError(f"{args.plate}: cannot read the background plate image")
+    doc, segments, seconds = capture_video(args.video, args.db, start=args.start, end=args.end,
+                                           plate=plate, threshold=args.threshold)
+    if args.json:
+        write_json(doc, args.json)
+    if not args.quiet:
+        for s in segments:
+            view = "" if s.view is None else f" seen from {s.view[0]:.0f}°/{s.view[1]:.0f}°"
+            print(f"{s.start_frame:>6}-{s.end_frame:<6} {s.motion:<18} distance {s.distance:.3f}"
+                  f"{'' if s.accepted else ' (unknown)'}{view}")
+    duration = doc["frame_count"] / doc["fps"]
+    print(f"{doc['frame_count']} frames ({duration:.1f} s) in {seconds:.1f} s "
+          f"({duration / seconds:.1f}x real time), {len(segments)} segments"
+          + (f"; wrote {args.json}" if args.json else ""))
+    return 0
+
+
 def _cmd_demo(args):
     from .demo import print_demo, run_demo
 
@@ -121,6 +147,19 @@ def build_parser():
     b.add_argument("--sections", type=int, default=8, help="sections per key digit")
     b.add_argument("--quiet", action="store_true", help="no progress lines")
     b.set_defaults(func=_cmd_build)
+
+    c = sub.add_parser("capture", help="find the database's motions in a video (JSON segments)",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    c.add_argument("video", help="video file (any format OpenCV reads) or image-sequence folder")
+    c.add_argument("--db", required=True, help="motion database (.sqlite)")
+    c.add_argument("--json", default="", help="write the segments to this JSON file")
+    c.add_argument("--start", type=int, default=0, help="first frame (0-based)")
+    c.add_argument("--end", type=int, default=None, help="last frame (inclusive)")
+    c.add_argument("--plate", default="", help="clean background image of the same camera")
+    c.add_argument("--threshold", type=float, default=None,
+                   help="acceptance distance (default: the database's; none: accept all)")
+    c.add_argument("--quiet", action="store_true", help="no segment lines")
+    c.set_defaults(func=_cmd_capture)
 
     demo = sub.add_parser("demo", help="run the core pipeline end to end on generated data")
     demo.add_argument("--out", default="build/demo", help="output folder (default: build/demo)")

@@ -1,0 +1,92 @@
+"""Capture benchmark on real footage: Le2i falls (``make bench-capture``).
+
+Every video of ``../shared/data/le2i`` goes through the capture pipeline
+(silhouettes → windows → segments) with the default database, which holds no
+footage. A detected ``fall`` segment overlapping a labelled fall window
+(± 0.5 s) is a hit; any other ``fall`` segment is a false alarm. Also: onset
+error (first frame of the hit segment − labelled start), what the no-fall clips
+are called, and the real-time factor from video file to segments.
+
+Usage: python -m bench.capture [--db build/demo/library.sqlite] [--rooms Coffee_room_01 Home_02]
+"""
+
+import argparse
+import csv
+import time
+
+from eigenmotion.core import MotionDatabase
+from eigenmotion.core.capture_service import capture_video
+from tools.package_alias import ROOT
+
+LE2I = ROOT.parent / "shared" / "data" / "le2i"
+
+
+def evaluate(rows, db, tolerance_s=0.5):
+    out = []
+    for row in rows:
+        video = LE2I / row["room"] / "Videos" / row["video"]
+        fps = float(row["fps"])
+        t0 = time.perf_counter()
+        doc, segments, _ = capture_video(str(video), db)
+        seconds = time.perf_counter() - t0
+        falls = [s for s in segments if s.motion == "fall"]
+        hit = fa = 0
+        onset = None
+        if row["label"] == "fall":
+            tol = tolerance_s * fps
+            a, b = int(row["fall_start_frame"]) - 1 - tol, int(row["fall_end_frame"]) - 1 + tol
+            hits = [s for s in falls if s.start_frame <= b and s.end_frame >= a]
+            hit = int(bool(hits))
+            fa = len(falls) - len(hits)
+            if hits:
+                onset = hits[0].start_frame - (int(row["fall_start_frame"]) - 1)
+        else:
+            fa = len(falls)
+        motions = sorted({s.motion for s in segments})
+        out.append({"room": row["room"], "video": row["video"], "label": row["label"],
+                    "hit": hit, "false_alarms": fa, "onset": onset,
+                    "rtf": doc["frame_count"] / fps / seconds, "motions": motions})
+    return out
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--db", default=str(ROOT / "build" / "demo" / "library.sqlite"),
+                        help="motion database (make demo builds the default one)")
+    parser.add_argument("--rooms", nargs="+", default=["Coffee_room_01", "Home_02"])
+    parser.add_argument("--quiet", action="store_true", help="totals only")
+    args = parser.parse_args(argv)
+    if not LE2I.is_dir():
+        raise SystemExit(f"Le2i data not found at {LE2I}")
+    with open(LE2I / "labels.csv") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["room"] in args.rooms]
+    db = MotionDatabase.load(args.db)
+    results = evaluate(rows, db)
+    if not args.quiet:
+        print(f"{'room':<15} {'video':<16} {'label':<8} {'hit':>3} {'FA':>3} {'onset':>6} "
+              f"{'RTF':>6}  motions")
+        for r in results:
+            onset = "" if r["onset"] is None else f"{r['onset']:+d}"
+            print(f"{r['room']:<15} {r['video']:<16} {r['label']:<8} {r['hit']:>3} "
+                  f"{r['false_alarms']:>3} {onset:>6} {r['rtf']:6.1f}  {','.join(r['motions'])}")
+    print()
+    print(f"{'room':<15} {'videos':>6} {'falls':>5} {'TP':>4} {'FP':>4} {'FN':>4} "
+          f"{'precision':>9} {'recall':>7} {'F1':>6} {'|onset| fr':>10} {'RTF':>6}")
+    for room in args.rooms + ["all"]:
+        rs = [r for r in results if room == "all" or r["room"] == room]
+        falls = sum(r["label"] == "fall" for r in rs)
+        tp = sum(r["hit"] for r in rs)
+        fp = sum(r["false_alarms"] for r in rs)
+        fn = falls - tp
+        p = tp / (tp + fp) if tp + fp else 0.0
+        rec = tp / falls if falls else 0.0
+        f1 = 2 * p * rec / (p + rec) if p + rec else 0.0
+        onsets = [abs(r["onset"]) for r in rs if r["onset"] is not None]
+        mean_onset = sum(onsets) / len(onsets) if onsets else float("nan")
+        rtf = sum(r["rtf"] for r in rs) / len(rs)
+        print(f"{room:<15} {len(rs):>6} {falls:>5} {tp:>4} {fp:>4} {fn:>4} {p:9.3f} {rec:7.3f} "
+              f"{f1:6.3f} {mean_onset:10.1f} {rtf:6.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,178 @@
+"""Footage silhouettes → matched motion segments (patent: capture step).
+
+Sliding windows of several lengths end every ``stride`` frames; each window's
+silhouettes become a motion template (same parameters as the database, the
+frame step scaled to the footage's frame rate), matched against the
+database. Every frame takes the label of the best-matching window covering it
+(a window that saw no motion only if no window covering the frame did), and
+runs of equal labels become segments. Silhouettes are kept only for the
+longest window, so memory does not grow with the video.
+"""
+
+from collections import deque
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .errors import InputError, StillMotionError
+from .matcher import STILL, Matcher
+from .template import MotionTemplate
+
+__all__ = ["Segment", "WindowMatch", "CaptureAnalyzer", "segments_to_json"]
+
+
+@dataclass(frozen=True)
+class WindowMatch:
+    """The match of one window (frames ``start``..``end`` inclusive)."""
+
+    start: int
+    end: int
+    motion: str
+    distance: float
+    accepted: bool
+    view: tuple | None
+    candidates: tuple
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A run of frames given one motion (JSON contract of the capture command)."""
+
+    motion: str
+    start_frame: int
+    end_frame: int
+    distance: float
+    threshold: float
+    accepted: bool
+    view: tuple | None
+    candidates: tuple
+
+    def to_json(self):
+        az, el = self.view if self.view is not None else (0.0, 0.0)
+        threshold = self.threshold if np.isfinite(self.threshold) else 1e308
+        return {
+            "motion": self.motion, "start_frame": int(self.start_frame),
+            "end_frame": int(self.end_frame), "distance": float(self.distance),
+            "threshold": float(threshold), "accepted": bool(self.accepted),
+            "view": {"azimuth_deg": float(az), "elevation_deg": float(el)},
+            "candidates": [{"motion": m, "distance": float(d)} for m, d in self.candidates],
+        }
+
+
+class CaptureAnalyzer:
+    """Streaming window matcher over a silhouette sequence.
+
+    Parameters
+    ----------
+    database : MotionDatabase
+    fps : float
+        Frame rate of the footage.
+    window_seconds : sequence of float, default (1.2, 2.0, 2.8)
+        Window lengths, about the durations of the library's motions.
+    stride_seconds : float, default 0.2
+        Time between window ends.
+    threshold : float or None
+        Acceptance distance (default: the database's, else accept all).
+    """
+
+    def __init__(self, database, fps, window_seconds=(1.2, 2.0, 2.8), stride_seconds=0.2,
+                 threshold=None):
+        if not fps > 0:
+            raise InputError(f"fps must be positive, got {fps}")
+        self.database = database
+        self.fps = float(fps)
+        self.matcher = Matcher(database, threshold=threshold)
+        db_fps = float(np.median([e.fps for e in database.entries]))
+        params = database.template.get_params()
+        params["step"] = max(1, int(round(params["step"] * self.fps / db_fps)))
+        self.template = MotionTemplate(**params)
+        self.lengths = sorted({max(self.template.min_frames, int(round(s * self.fps)))
+                               for s in window_seconds})
+        self.stride = max(1, int(round(stride_seconds * self.fps)))
+        self._buffer = deque(maxlen=self.lengths[-1])
+        self._first = None
+        self._last = None
+        self.windows = []
+        self.saw_person = False
+
+    def feed(self, index, mask):
+        """Add the silhouette of frame ``index`` (0-based, consecutive)."""
+        if self._last is not None and index != self._last + 1:
+            raise InputError(f"frames must be consecutive: got {index} after {self._last}")
+        if self._first is None:
+            self._first = index
+        self._last = index
+        m = np.asarray(mask) > 0
+        self.saw_person |= bool(m.any())
+        self._buffer.append(m)
+        if (index - self._first + 1) % self.stride == 0:
+            self._match_windows(index)
+
+    def _match_windows(self, end):
+        frames = list(self._buffer)
+        templates, spans = [], []
+        for length in self.lengths:
+            if len(frames) < length:
+                continue
+            clip = np.stack(frames[-length:])
+            start = end - length + 1
+            try:
+                templates.append(self.template.transform(clip))
+                spans.append((start, end))
+            except StillMotionError:
+                self.windows.append(WindowMatch(start, end, STILL, 0.0, True, None, ()))
+            except InputError:  # nobody in view in this window
+                self.windows.append(WindowMatch(start, end, STILL, 0.0, True, None, ()))
+        if templates:
+            for (start, stop), m in zip(spans, self.matcher.match_many(np.stack(templates))):
+                self.windows.append(WindowMatch(start, stop, m.motion, m.distance, m.accepted,
+                                                m.view, m.candidates[:5]))
+
+    def segments(self):
+        """Ordered, non-overlapping segments covering the frames fed so far."""
+        if self._first is None:
+            raise InputError("the footage has zero frames")
+        if not self.saw_person:
+            raise InputError("nobody in view: no silhouette was found in any frame")
+        if self._last - self._first + 1 < self.lengths[0] or not self.windows:
+            raise InputError(f"the footage is too short: {self._last - self._first + 1} frames, "
+                             f"need at least {self.lengths[0]}")
+        n = self._last - self._first + 1
+        best = np.full(n, -1)
+        best_d = np.full(n, np.inf)
+        still = np.full(n, -1)
+        for w_idx, w in enumerate(self.windows):
+            a, b = w.start - self._first, w.end - self._first + 1
+            if w.motion == STILL:
+                still[a:b] = np.where(still[a:b] < 0, w_idx, still[a:b])
+                continue
+            better = best_d[a:b] > w.distance
+            best[a:b] = np.where(better, w_idx, best[a:b])
+            best_d[a:b] = np.where(better, w.distance, best_d[a:b])
+        chosen = np.where(best >= 0, best, still)
+        # Frames before the first window ends take the first window's label.
+        first = chosen[chosen >= 0][0]
+        chosen = np.where(chosen >= 0, chosen, first)
+        labels = [self.windows[i].motion for i in chosen]
+        segments = []
+        start = 0
+        for f in range(1, n + 1):
+            if f == n or labels[f] != labels[start]:
+                ids = set(chosen[start:f].tolist())
+                w = min((self.windows[i] for i in ids), key=lambda x: x.distance)
+                segments.append(Segment(w.motion, start + self._first, f - 1 + self._first,
+                                        w.distance, self.matcher.threshold_, w.accepted, w.view,
+                                        w.candidates))
+                start = f
+        return segments
+
+
+def segments_to_json(video, fps, frame_count, database_path, segments):
+    """The capture JSON document (see the README for the contract)."""
+    return {"video": str(video), "fps": float(fps), "frame_count": int(frame_count),
+            "database": str(database_path), "segments": [s.to_json() for s in segments]}
+
+
+def relabel(segment, motion):
+    """A copy of ``segment`` overridden to ``motion`` by the user."""
+    return replace(segment, motion=motion, accepted=True)

@@ -1,0 +1,292 @@
+"""Footage → person silhouettes: one static, uncalibrated camera, no markers.
+
+The background is a *running median plate*: the per-pixel median of frames
+sampled over the last few seconds (a bounded number, so memory does not grow
+with the video's length), started from the first seconds of the clip. A
+person who moves is in few samples and drops out of the median; one who lies
+still after a fall stays visible for half the history before fading into the
+background. A clean background image given by the user replaces it. Each frame
+is compared with the plate
+in a way that ignores shadows (darker, same chromaticity), cleaned with
+morphology, and the person is the largest blob, tracked from frame to frame
+so that a chair moved in a corner does not take over.
+"""
+
+import pathlib
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["FootageInfo", "open_footage", "iter_frames", "median_plate", "RunningPlate",
+           "SilhouetteExtractor", "silhouettes"]
+
+_IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".exr", ".webp"}
+
+
+@dataclass(frozen=True)
+class FootageInfo:
+    """What a footage source holds."""
+
+    path: str
+    fps: float
+    frame_count: int
+    width: int
+    height: int
+    is_sequence: bool
+
+
+def _sequence_files(folder):
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in _IMAGE_SUFFIXES)
+    if not files:
+        raise InputError(f"{folder}: folder holds no images ({', '.join(sorted(_IMAGE_SUFFIXES))})")
+    return files
+
+
+def open_footage(path, fps=None):
+    """Describe a video file or an image-sequence folder, checking that it decodes.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    fps : float, optional
+        Frame rate of an image sequence (default 25), or an override.
+
+    Raises
+    ------
+    InputError
+        Missing, unreadable, an unknown codec, or zero frames; names the file.
+    """
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such video file or image folder")
+    if path.is_dir():
+        files = _sequence_files(path)
+        first = cv2.imread(str(files[0]), cv2.IMREAD_COLOR)
+        if first is None:
+            raise InputError(f"{files[0]}: cannot read this image")
+        return FootageInfo(str(path), float(fps or 25.0), len(files), first.shape[1], first.shape[0],
+                           True)
+    cap = cv2.VideoCapture(str(path))
+    try:
+        if not cap.isOpened():
+            raise InputError(f"{path}: cannot open this video (unknown format or codec)")
+        ok, frame = cap.read()
+        if not ok or frame is None:
+            raise InputError(f"{path}: the video has no decodable frames (zero frames or unknown codec)")
+        rate = float(fps or cap.get(cv2.CAP_PROP_FPS) or 25.0)
+        count = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+        return FootageInfo(str(path), rate if rate > 0 else 25.0, count, frame.shape[1],
+                           frame.shape[0], False)
+    finally:
+        cap.release()
+
+
+def iter_frames(path, start=0, end=None, every=1):
+    """Yield (index, BGR uint8 frame) from a video or image folder, 0-based, ``end`` inclusive."""
+    path = pathlib.Path(path)
+    if path.is_dir():
+        for i, f in enumerate(_sequence_files(path)):
+            if i < start or (end is not None and i > end) or (i - start) % every:
+                continue
+            img = cv2.imread(str(f), cv2.IMREAD_COLOR)
+            if img is None:
+                raise InputError(f"{f}: cannot read this image")
+            yield i, img
+        return
+    cap = cv2.VideoCapture(str(path))
+    try:
+        if not cap.isOpened():
+            raise InputError(f"{path}: cannot open this video (unknown format or codec)")
+        i = 0
+        while end is None or i <= end:
+            if i < start or (i - start) % every:
+                if not cap.grab():
+                    break
+            else:
+                ok, frame = cap.read()
+                if not ok:
+                    break
+                yield i, frame
+            i += 1
+    finally:
+        cap.release()
+
+
+def _work(frame, width):
+    h, w = frame.shape[:2]
+    if w == width:
+        return frame
+    return cv2.resize(frame, (width, int(round(h * width / w))), interpolation=cv2.INTER_AREA)
+
+
+def median_plate(path, width=160, samples=60, start=0, end=None):
+    """Background plate: the per-pixel median of frames sampled evenly over the clip.
+
+    A person who moves about is in few of the samples and drops out of the
+    median. Memory is bounded by ``samples``.
+
+    Returns
+    -------
+    ndarray of uint8, shape (h, width, 3)
+    """
+    info = open_footage(path)
+    last = info.frame_count - 1 if end is None else end
+    every = max(1, (last - start + 1) // samples) if info.frame_count else 1
+    frames = [_work(f, width) for _, f in iter_frames(path, start, end, every)]
+    if not frames:
+        raise InputError(f"{path}: no frames to estimate the background from")
+    return np.median(np.stack(frames), axis=0).astype(np.uint8)
+
+
+class RunningPlate:
+    """Causal median background over a bounded history of sampled frames.
+
+    Parameters
+    ----------
+    fps : float
+    history_seconds : float, default 12
+        Span of the samples the median is taken over.
+    sample_seconds : float, default 0.4
+        Time between samples (the plate is refreshed at each sample).
+    """
+
+    def __init__(self, fps, history_seconds=12.0, sample_seconds=0.4):
+        from collections import deque
+
+        self.every = max(1, int(round(sample_seconds * fps)))
+        self.samples = deque(maxlen=max(3, int(round(history_seconds / sample_seconds))))
+        self.plate = None
+
+    def bootstrap(self, frames):
+        """Start from look-ahead frames (the first seconds of the clip)."""
+        for f in frames:
+            self.samples.append(f)
+        self.plate = np.median(np.stack(self.samples), axis=0).astype(np.uint8)
+
+    def update(self, index, frame):
+        """Add ``frame`` if it is a sampling instant; returns the current plate."""
+        if index % self.every == 0:
+            self.samples.append(frame)
+            self.plate = np.median(np.stack(self.samples), axis=0).astype(np.uint8)
+        return self.plate
+
+
+def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap_seconds=4.0):
+    """Stream (index, silhouette uint8) over a clip with a running plate.
+
+    Parameters
+    ----------
+    path : str
+        Video or image folder.
+    start, end : int
+        0-based frame range, ``end`` inclusive.
+    width : int
+        Working width in pixels (frames are downscaled, aspect kept).
+    plate : ndarray, optional
+        Clean background image (any size); replaces the running median.
+    bootstrap_seconds : float
+        Look-ahead used to start the running median.
+    """
+    info = open_footage(path)
+    if plate is not None:
+        ex = SilhouetteExtractor(_work(np.asarray(plate, dtype=np.uint8), width))
+        for i, frame in iter_frames(path, start, end):
+            yield i, ex(frame)
+        return
+    running = RunningPlate(info.fps)
+    boot_end = start + int(bootstrap_seconds * info.fps)
+    if end is not None:
+        boot_end = min(boot_end, end)
+    running.bootstrap([_work(f, width) for _, f in iter_frames(path, start, boot_end,
+                                                               running.every)])
+    ex = SilhouetteExtractor(running.plate)
+    for i, frame in iter_frames(path, start, end):
+        small = _work(frame, width)
+        ex.set_plate(running.update(i - start, small) if i > boot_end else running.plate)
+        yield i, ex(small)
+
+
+class SilhouetteExtractor:
+    """Background subtraction with shadow suppression, morphology and blob tracking.
+
+    Parameters
+    ----------
+    plate : ndarray of uint8, shape (h, w, 3)
+        Background at the working resolution.
+    threshold : float, default 28
+        Colour distance (0–441) above which a pixel differs from the plate.
+    shadow_ratio : (float, float), default (0.45, 1.8)
+        A pixel whose brightness is this many times the plate's, with the same
+        chromaticity, is a shadow or a lighting change (camera exposure
+        adapting when someone walks in), not the person.
+    chroma_tolerance : float, default 0.035
+        Largest chromaticity difference still counted as shadow.
+    min_area : float, default 0.002
+        Smallest blob, as a fraction of the frame, that can be a person.
+    """
+
+    def __init__(self, plate, threshold=28.0, shadow_ratio=(0.45, 1.8), chroma_tolerance=0.035,
+                 min_area=0.002):
+        plate = np.asarray(plate)
+        if plate.ndim != 3 or plate.shape[2] != 3 or plate.dtype != np.uint8:
+            raise InputError(f"plate must be a uint8 BGR image, got shape {plate.shape} {plate.dtype}")
+        self.threshold = threshold
+        self.shadow_ratio = shadow_ratio
+        self.chroma_tolerance = chroma_tolerance
+        self.min_area = min_area
+        self.plate = None
+        self.set_plate(plate)
+        self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
+        self._close = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
+        self._last = None
+
+    def set_plate(self, plate):
+        """Use another background image (same shape)."""
+        if plate is self.plate:
+            return
+        self.plate = plate
+        p = plate.astype(np.float32)
+        self._plate_f = p
+        self._plate_sum = p.sum(axis=2) + 1.0
+        self._plate_chroma = p / self._plate_sum[..., None]
+
+    def __call__(self, frame):
+        """Silhouette (uint8 0/255, plate shape) of the person in one BGR frame."""
+        f = _work(frame, self.plate.shape[1]).astype(np.float32)
+        if f.shape != self._plate_f.shape:
+            raise InputError(f"frame of shape {frame.shape} does not match the plate")
+        diff = np.sqrt(((f - self._plate_f) ** 2).sum(axis=2))
+        fg = diff > self.threshold
+        s = f.sum(axis=2) + 1.0
+        ratio = s / self._plate_sum
+        chroma = np.abs(f / s[..., None] - self._plate_chroma).sum(axis=2)
+        shadow = (ratio > self.shadow_ratio[0]) & (ratio < self.shadow_ratio[1]) & \
+            (chroma < self.chroma_tolerance)
+        mask = ((fg & ~shadow) * 255).astype(np.uint8)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
+        return self._person(mask)
+
+    def _person(self, mask):
+        n, labels, stats, centres = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        min_px = self.min_area * mask.size
+        blobs = [i for i in range(1, n) if stats[i, cv2.CC_STAT_AREA] >= min_px]
+        if not blobs:
+            self._last = None
+            return np.zeros_like(mask)
+        if self._last is None:
+            best = max(blobs, key=lambda i: stats[i, cv2.CC_STAT_AREA])
+        else:
+            # Big and near where the person was: area discounted by distance moved.
+            diag = float(np.hypot(*mask.shape))
+            best = max(blobs, key=lambda i: stats[i, cv2.CC_STAT_AREA] /
+                       (1.0 + 4.0 * np.linalg.norm(centres[i] - self._last) / diag))
+        self._last = centres[best]
+        out = (labels == best).astype(np.uint8) * 255
+        # Fill interior holes (a shirt the colour of the wall behind it).
+        filled = out.copy()
+        cv2.floodFill(filled, None, (0, 0), 255)
+        return out | (255 - filled)

@@ -1,0 +1,127 @@
+"""Capture: footage → silhouettes → segments → JSON, on synthetic footage of the avatar."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from eigenmotion import cli
+from eigenmotion.core import DatabaseError, InputError
+from eigenmotion.core.camera import PinholeCamera, ring_poses
+from eigenmotion.core.capture_service import capture_video
+
+MOTIONS = ("pick_up", "walk", "fall", "sit_down", "wave_one_hand")
+
+
+@pytest.fixture(scope="module")
+def small_db(registered, tmp_path_factory):
+    path = tmp_path_factory.mktemp("capture") / "small.sqlite"
+    assert cli.main(["build", "--out", str(path), "--actions", ",".join(MOTIONS), "--azimuths", "8",
+                     "--elevations", "0,30", "--resolution", "128", "--quiet"]) == 0
+    registered.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    return path
+
+
+def render_footage(bpy, motion, path, azimuth=22.5, elevation=15.0, size=(320, 240), seed=0):
+    """The avatar playing ``motion`` over a textured room, with sensor noise, as an AVI."""
+    from eigenmotion.addon import avatar_build as ab
+    from eigenmotion.addon.database_build import ASSET_BLEND
+    from eigenmotion.core.raster import ClosedMeshRasteriser
+
+    bpy.ops.wm.open_mainfile(filepath=str(ASSET_BLEND))
+    arm, body = bpy.data.objects[ab.ARMATURE_NAME], bpy.data.objects[ab.BODY_NAME]
+    body.data.shape_keys.key_blocks["heavy"].value = 1.0   # another body than the database's
+    action = bpy.data.actions[ab.ACTION_PREFIX + motion]
+    ab.assign_action(arm, action)
+    _, tris = ab.mesh_arrays(body.data)
+    fast = ClosedMeshRasteriser(tris)
+    view = ring_poses((0.0, -0.3, 0.8), 6.0, 16, (elevation,))[int(azimuth // 22.5)]
+    cam = PinholeCamera(view.matrix_world, 30.0, 36.0, 24.0, "AUTO", size)
+    rng = np.random.default_rng(seed)
+    room = cv2.GaussianBlur(rng.integers(60, 200, (size[1], size[0], 3)).astype(np.uint8), (0, 0), 3)
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, size)
+    still = 20  # frames of the person standing before and after the motion
+    frames = [1] * still + list(range(1, int(action.frame_end) + 1)) + [int(action.frame_end)] * still
+    for f in frames:
+        bpy.context.scene.frame_set(f)
+        mask = fast.render_cameras(ab.evaluated_vertices(body), [cam], (size[1], size[0]))[0] > 0
+        img = room.copy()
+        img[mask] = (40, 70, 150)
+        img = np.clip(img.astype(np.int16) + rng.normal(0, 4, img.shape), 0, 255).astype(np.uint8)
+        writer.write(img)
+    writer.release()
+    cv2.imwrite(str(path.with_suffix(".plate.png")), room)
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    return len(frames), still
+
+
+def test_pick_up_footage_is_captured_as_pick_up(blend, small_db, tmp_path):
+    video = tmp_path / "pick_up.avi"
+    n, still = render_footage(blend, "pick_up", video)
+    out = tmp_path / "pick_up.json"
+    # The person stands still for a third of the clip, so give the clean background plate.
+    assert cli.main(["capture", str(video), "--db", str(small_db), "--json", str(out), "--quiet",
+                     "--plate", str(video.with_suffix(".plate.png"))]) == 0
+    doc = json.loads(out.read_text())
+    assert set(doc) == {"video", "fps", "frame_count", "database", "segments"}
+    assert doc["fps"] == pytest.approx(30.0) and doc["frame_count"] == n
+    segs = doc["segments"]
+    assert segs[0]["start_frame"] == 0 and segs[-1]["end_frame"] == n - 1
+    for a, b in zip(segs, segs[1:]):
+        assert b["start_frame"] == a["end_frame"] + 1
+    for s in segs:
+        assert set(s) == {"motion", "start_frame", "end_frame", "distance", "threshold", "accepted",
+                          "view", "candidates"}
+        assert set(s["view"]) == {"azimuth_deg", "elevation_deg"}
+        assert all(set(c) == {"motion", "distance"} for c in s["candidates"])
+        assert s["motion"] in MOTIONS + ("unknown", "still")
+    motion_frames = range(still, n - still)
+    covered = {}
+    for s in segs:
+        overlap = len(set(range(s["start_frame"], s["end_frame"] + 1)) & set(motion_frames))
+        covered[s["motion"]] = covered.get(s["motion"], 0) + overlap
+    assert max(covered, key=covered.get) == "pick_up", covered
+
+
+def test_nobody_in_view_and_bad_files(blend, small_db, tmp_path):
+    empty_room = tmp_path / "empty.avi"
+    writer = cv2.VideoWriter(str(empty_room), cv2.VideoWriter_fourcc(*"MJPG"), 25.0, (160, 120))
+    rng = np.random.default_rng(1)
+    room = rng.integers(0, 255, (120, 160, 3)).astype(np.uint8)
+    for _ in range(60):
+        writer.write(room)
+    writer.release()
+    with pytest.raises(InputError, match="nobody in view"):
+        capture_video(str(empty_room), str(small_db))
+    with pytest.raises(InputError, match="no such video file or image folder"):
+        capture_video(str(tmp_path / "missing.mp4"), str(small_db))
+    junk = tmp_path / "junk.mp4"
+    junk.write_bytes(b"\x00" * 1000)
+    with pytest.raises(InputError, match="cannot open this video|no decodable frames"):
+        capture_video(str(junk), str(small_db))
+    with pytest.raises(DatabaseError, match="no such motion database file"):
+        capture_video(str(empty_room), str(tmp_path / "nodb.sqlite"))
+    with pytest.raises(DatabaseError, match="not an SQLite file"):
+        capture_video(str(empty_room), str(junk))
+    (tmp_path / "frames").mkdir()
+    with pytest.raises(InputError, match="folder holds no images"):
+        capture_video(str(tmp_path / "frames"), str(small_db))
+
+
+def test_image_sequence_folder(blend, small_db, tmp_path):
+    video = tmp_path / "walk.avi"
+    render_footage(blend, "walk", video, azimuth=67.5)
+    folder = tmp_path / "walk_frames"
+    folder.mkdir()
+    cap = cv2.VideoCapture(str(video))
+    i = 0
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            break
+        cv2.imwrite(str(folder / f"frame_{i:04d}.png"), frame)
+        i += 1
+    plate = cv2.imread(str(video.with_suffix(".plate.png")))
+    doc, segments, _ = capture_video(str(folder), str(small_db), plate=plate)
+    assert doc["frame_count"] == i and segments[-1].end_frame == i - 1
