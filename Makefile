@@ -39,7 +39,7 @@ bench-build: setup
 # Needs ../shared/data/le2i and the default database (make demo writes it).
 bench-capture: setup
 	test -f build/demo/library.sqlite || ./eigenmotion build --out build/demo/library.sqlite --quiet
-	$(PY) -m bench.capture
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -m bench.capture
 
 # Regenerate the bundled avatar .blend, then the contact sheet from it.
 assets: setup

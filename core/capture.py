@@ -69,14 +69,19 @@ class CaptureAnalyzer:
         Frame rate of the footage.
     window_seconds : sequence of float, default (1.2, 2.0, 2.8)
         Window lengths, about the durations of the library's motions.
-    stride_seconds : float, default 0.2
-        Time between window ends.
+    stride_seconds : float, default 0.28
+        Time between window ends (7 frames at 25 fps): fine enough for
+        segment boundaries, coarse enough to run at over 20× real time.
     threshold : float or None
         Acceptance distance (default: the database's, else accept all).
+    min_segment_seconds : float, default 0.6
+        Shorter segments are merged into the better-matching neighbour: no
+        library motion is shorter than a second, so a run of a few frames is
+        a flicker between two windows, not a motion.
     """
 
-    def __init__(self, database, fps, window_seconds=(1.2, 2.0, 2.8), stride_seconds=0.2,
-                 threshold=None):
+    def __init__(self, database, fps, window_seconds=(1.2, 2.0, 2.8), stride_seconds=0.28,
+                 threshold=None, min_segment_seconds=0.6):
         if not fps > 0:
             raise InputError(f"fps must be positive, got {fps}")
         self.database = database
@@ -89,6 +94,8 @@ class CaptureAnalyzer:
         self.lengths = sorted({max(self.template.min_frames, int(round(s * self.fps)))
                                for s in window_seconds})
         self.stride = max(1, int(round(stride_seconds * self.fps)))
+        self.min_segment = max(1, int(round(min_segment_seconds * self.fps)))
+
         self._buffer = deque(maxlen=self.lengths[-1])
         self._first = None
         self._last = None
@@ -153,18 +160,51 @@ class CaptureAnalyzer:
         # Frames before the first window ends take the first window's label.
         first = chosen[chosen >= 0][0]
         chosen = np.where(chosen >= 0, chosen, first)
-        labels = [self.windows[i].motion for i in chosen]
+        runs = []  # [start, end, window ids] of equal labels
+        for f in range(n):
+            label = self.windows[chosen[f]].motion
+            if runs and self.windows[runs[-1][2][0]].motion == label:
+                runs[-1][1] = f
+                runs[-1][2].append(int(chosen[f]))
+            else:
+                runs.append([f, f, [int(chosen[f])]])
+        runs = self._merge_short(runs)
         segments = []
-        start = 0
-        for f in range(1, n + 1):
-            if f == n or labels[f] != labels[start]:
-                ids = set(chosen[start:f].tolist())
-                w = min((self.windows[i] for i in ids), key=lambda x: x.distance)
-                segments.append(Segment(w.motion, start + self._first, f - 1 + self._first,
-                                        w.distance, self.matcher.threshold_, w.accepted, w.view,
-                                        w.candidates))
-                start = f
+        for a, b, ids in runs:
+            w = min((self.windows[i] for i in set(ids)), key=lambda x: x.distance)
+            segments.append(Segment(w.motion, a + self._first, b + self._first, w.distance,
+                                    self.matcher.threshold_, w.accepted, w.view, w.candidates))
         return segments
+
+    def _merge_short(self, runs):
+        """Fold runs shorter than ``min_segment`` into the neighbour that matched better."""
+        def best(run):
+            return min(self.windows[i].distance for i in run[2])
+
+        while len(runs) > 1:
+            lengths = [b - a + 1 for a, b, _ in runs]
+            i = int(np.argmin(lengths))
+            if lengths[i] >= self.min_segment:
+                break
+            if i == 0:
+                j = 1
+            elif i == len(runs) - 1:
+                j = i - 1
+            else:
+                j = i - 1 if best(runs[i - 1]) <= best(runs[i + 1]) else i + 1
+            keep, gone = runs[j], runs[i]
+            keep[0], keep[1] = min(keep[0], gone[0]), max(keep[1], gone[1])
+            runs.pop(i)
+            # Neighbours that now carry the same label join up.
+            merged = [runs[0]]
+            for run in runs[1:]:
+                if self.windows[run[2][0]].motion == self.windows[merged[-1][2][0]].motion:
+                    merged[-1][1] = run[1]
+                    merged[-1][2].extend(run[2])
+                else:
+                    merged.append(run)
+            runs = merged
+        return runs
 
 
 def segments_to_json(video, fps, frame_count, database_path, segments):

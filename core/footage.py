@@ -1,15 +1,15 @@
 """Footage → person silhouettes: one static, uncalibrated camera, no markers.
 
-The background is a *running median plate*: the per-pixel median of frames
-sampled over the last few seconds (a bounded number, so memory does not grow
-with the video's length), started from the first seconds of the clip. A
-person who moves is in few samples and drops out of the median; one who lies
-still after a fall stays visible for half the history before fading into the
-background. A clean background image given by the user replaces it. Each frame
-is compared with the plate
-in a way that ignores shadows (darker, same chromaticity), cleaned with
-morphology, and the person is the largest blob, tracked from frame to frame
-so that a chair moved in a corner does not take over.
+The background is a *running median plate* (see :class:`RunningPlate`),
+started from the median of the first seconds of the clip and updated as the
+video plays, with no frame history kept, so memory does not grow with the
+video's length. A person who moves never settles into it; one who lies still
+after a fall stays visible for several seconds before fading into it. A clean
+background image given by the user replaces it. Each frame is compared with
+the plate in a way that ignores shadows and lighting changes (darker or
+brighter, same chromaticity), cleaned with morphology, and the person is the
+largest blob, tracked from frame to frame so that a chair moved in a corner
+does not take over.
 """
 
 import pathlib
@@ -142,35 +142,43 @@ def median_plate(path, width=160, samples=60, start=0, end=None):
 
 
 class RunningPlate:
-    """Causal median background over a bounded history of sampled frames.
+    """Causal running-median background (the approximate median of McFarlane & Schofield).
+
+    Started from the exact median of look-ahead samples, the plate then moves
+    each pixel one ``step`` towards every new sample: it converges to the
+    median of recent frames at the cost of one comparison per pixel, with no
+    frame history kept at all. A region that changes by ``d`` grey levels is
+    absorbed after about ``d / step`` samples — for a person lying still
+    (a contrast of ~60 levels) about ``60 / 2 × 0.4 s ≈ 12 s``.
 
     Parameters
     ----------
     fps : float
-    history_seconds : float, default 12
-        Span of the samples the median is taken over.
     sample_seconds : float, default 0.4
-        Time between samples (the plate is refreshed at each sample).
+        Time between updates.
+    step : int, default 2
+        Grey levels a pixel moves per update.
     """
 
-    def __init__(self, fps, history_seconds=12.0, sample_seconds=0.4):
-        from collections import deque
-
+    def __init__(self, fps, sample_seconds=0.4, step=2):
         self.every = max(1, int(round(sample_seconds * fps)))
-        self.samples = deque(maxlen=max(3, int(round(history_seconds / sample_seconds))))
+        self.step = int(step)
         self.plate = None
 
     def bootstrap(self, frames):
-        """Start from look-ahead frames (the first seconds of the clip)."""
-        for f in frames:
-            self.samples.append(f)
-        self.plate = np.median(np.stack(self.samples), axis=0).astype(np.uint8)
+        """Start from the exact median of look-ahead frames (the first seconds)."""
+        frames = list(frames)
+        if not frames:
+            raise InputError("no frames to start the background from")
+        self.plate = np.median(np.stack(frames), axis=0).astype(np.uint8)
 
     def update(self, index, frame):
-        """Add ``frame`` if it is a sampling instant; returns the current plate."""
+        """Move the plate towards ``frame`` at sampling instants; returns the plate."""
         if index % self.every == 0:
-            self.samples.append(frame)
-            self.plate = np.median(np.stack(self.samples), axis=0).astype(np.uint8)
+            up = cv2.compare(frame, self.plate, cv2.CMP_GT)
+            down = cv2.compare(frame, self.plate, cv2.CMP_LT)
+            plate = cv2.add(self.plate, cv2.bitwise_and(up, self.step))
+            self.plate = cv2.subtract(plate, cv2.bitwise_and(down, self.step))
         return self.plate
 
 
@@ -250,22 +258,24 @@ class SilhouetteExtractor:
         self.plate = plate
         p = plate.astype(np.float32)
         self._plate_f = p
-        self._plate_sum = p.sum(axis=2) + 1.0
+        self._plate_sum = cv2.transform(p, np.ones((1, 3), np.float32)) + 1.0
         self._plate_chroma = p / self._plate_sum[..., None]
 
     def __call__(self, frame):
         """Silhouette (uint8 0/255, plate shape) of the person in one BGR frame."""
-        f = _work(frame, self.plate.shape[1]).astype(np.float32)
-        if f.shape != self._plate_f.shape:
+        small = _work(frame, self.plate.shape[1])
+        if small.shape != self.plate.shape:
             raise InputError(f"frame of shape {frame.shape} does not match the plate")
-        diff = np.sqrt(((f - self._plate_f) ** 2).sum(axis=2))
-        fg = diff > self.threshold
-        s = f.sum(axis=2) + 1.0
+        f = small.astype(np.float32)
+        d = f - self._plate_f
+        fg = cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2
+        s = cv2.transform(f, np.ones((1, 3), np.float32)) + 1.0
         ratio = s / self._plate_sum
-        chroma = np.abs(f / s[..., None] - self._plate_chroma).sum(axis=2)
+        chroma = cv2.transform(np.abs(f / s[..., None] - self._plate_chroma),
+                               np.ones((1, 3), np.float32))
         shadow = (ratio > self.shadow_ratio[0]) & (ratio < self.shadow_ratio[1]) & \
             (chroma < self.chroma_tolerance)
-        mask = ((fg & ~shadow) * 255).astype(np.uint8)
+        mask = (fg & ~shadow).astype(np.uint8) * np.uint8(255)
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
         return self._person(mask)

@@ -113,6 +113,9 @@ class BTreeIndex:
     leaf_size : int, default 32
         A key range with at most this many points is scanned directly rather
         than split further.
+    scan_below : int, default 2048
+        With at most this many points, exact and approximate searches scan
+        them all: faster than the tree walk at that size, and the same answer.
     path : str, default ":memory:"
         SQLite file that holds the B-tree when the index is built on its own
         (it must not exist yet). A :class:`~.database.MotionDatabase` stores
@@ -129,12 +132,13 @@ class BTreeIndex:
     """
 
     def __init__(self, n_digits=8, n_sections=8, section_width=None, leaf_size=32,
-                 path=":memory:"):
+                 path=":memory:", scan_below=2048):
         self.n_digits = n_digits
         self.n_sections = n_sections
         self.section_width = section_width
         self.leaf_size = leaf_size
         self.path = path
+        self.scan_below = scan_below
 
     def fit(self, Y, ids=None):
         """Quantise the points, store them in the B-tree and load them for search.
@@ -209,6 +213,13 @@ class BTreeIndex:
         Q = as_float_matrix(Q, "queries", n_features=self.n_features_in_)
         dist_out = np.full((Q.shape[0], k), np.inf, dtype=np.float32)
         ids_out = np.full((Q.shape[0], k), -1, dtype=np.int64)
+        if mode != "cell" and self.ntotal <= self.scan_below:
+            # A small index is faster to scan than to walk; the answer is the same.
+            for row, q in enumerate(Q):
+                d, i = _merge(np.empty(0), np.empty(0, np.int64), q, self.coords_, 0, k)
+                dist_out[row, :d.size] = np.sqrt(d)
+                ids_out[row, :i.size] = self.ids_[i]
+            return dist_out, ids_out
         for row, q in enumerate(Q):
             if mode == "cell":
                 d, i = self._search_cell(q, k)

@@ -311,11 +311,12 @@ class MotionTemplate:
         h, w = r1 - r0, c1 - c0
         side = max(int(round(max(h, w) * (1.0 + 2.0 * float(self.margin)))), h, w)
         top, left = (side - h) // 2, (side - w) // 2
-        canvas = np.zeros((sils.shape[0], side, side), dtype=np.float32)
-        canvas[:, top:top + h, left:left + w] = sils[:, r0:r1, c0:c1]
         area = _area_matrix(side, self.size)
-        # Area-average resampling of all frames at once: A · frame · Aᵀ.
-        return area @ canvas @ area.T
+        # Area-average resampling of all frames at once, A · frame · Aᵀ, restricted to
+        # the columns of A that the crop covers (the padding around it is zero).
+        rows = area[:, top:top + h]
+        cols = area[:, left:left + w]
+        return rows @ sils[:, r0:r1, c0:c1].astype(np.float32) @ cols.T
 
     def _filtered(self, img):
         if self.filter == "log":

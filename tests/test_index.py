@@ -24,7 +24,8 @@ def clustered(rng, n, d, n_clusters=12):
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("make", [pca_like, clustered])
 @pytest.mark.parametrize("k", [1, 5])
-def test_exact_search_equals_brute_force(seed, make, k):
+@pytest.mark.parametrize("scan_below", [0, 10**6], ids=["tree", "scan"])
+def test_exact_search_equals_brute_force(seed, make, k, scan_below):
     rng = np.random.default_rng(seed)
     n, d = int(rng.integers(50, 1500)), int(rng.integers(2, 24))
     points = make(rng, n, d)
@@ -33,7 +34,7 @@ def test_exact_search_equals_brute_force(seed, make, k):
         make(rng, 20, d) * 1.5,                         # fresh points, some far outside
     ])
     index = BTreeIndex(n_digits=int(rng.integers(1, 9)), n_sections=int(rng.integers(2, 9)),
-                       leaf_size=int(rng.integers(1, 40))).fit(points)
+                       leaf_size=int(rng.integers(1, 40)), scan_below=scan_below).fit(points)
     dist, ids = index.search(queries, k=k)
     want_d, want_i = exact_oracle(points, queries, k)
     assert dist.dtype == np.float32 and ids.dtype == np.int64 and ids.shape == (40, k)
@@ -64,7 +65,7 @@ def test_custom_ids_and_padding_when_k_exceeds_n(rng):
 def test_approximate_mode_high_recall_and_cell_mode_misses(rng):
     points = pca_like(rng, 20000, 12)
     queries = points[rng.choice(20000, 200)] + pca_like(rng, 200, 12) * 0.1
-    index = BTreeIndex().fit(points)
+    index = BTreeIndex(scan_below=0).fit(points)
     _, truth = exact_oracle(points, queries, 1)
     _, approx = index.search(queries, mode="approximate", max_leaves=8)
     _, cell = index.search(queries, mode="cell")
