@@ -1,0 +1,68 @@
+"""Window matches → segments: ordering, coverage, merging, still and unknown (pure numpy)."""
+
+import numpy as np
+import pytest
+
+from eigenmotion.core import InputError, build_database
+from eigenmotion.core.capture import CaptureAnalyzer, WindowMatch
+
+
+@pytest.fixture(scope="module")
+def analyzer_factory(synthetic_db_inputs):
+    mt, X, entries = synthetic_db_inputs
+    db = build_database(X, entries, template=mt)
+
+    def make(windows, first=0, last=99, fps=10.0):
+        an = CaptureAnalyzer(db, fps, window_seconds=(1.0,), stride_seconds=0.5,
+                             min_segment_seconds=0.6)
+        an.windows = list(windows)
+        an._first, an._last, an.saw_person = first, last, True
+        return an
+    return make
+
+
+def w(start, end, motion, distance):
+    return WindowMatch(start, end, motion, distance, True, (0.0, 0.0), ((motion, distance),))
+
+
+def test_segments_cover_every_frame_in_order(analyzer_factory):
+    an = analyzer_factory([w(0, 39, "walk", 0.3), w(30, 69, "fall", 0.2), w(60, 99, "walk", 0.4)])
+    segs = an.segments()
+    assert segs[0].start_frame == 0 and segs[-1].end_frame == 99
+    for a, b in zip(segs, segs[1:]):
+        assert b.start_frame == a.end_frame + 1 and a.motion != b.motion
+    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
+        [("walk", 0, 29), ("fall", 30, 69), ("walk", 70, 99)]
+    assert segs[1].distance == 0.2
+
+
+def test_short_runs_merge_into_the_better_neighbour(analyzer_factory):
+    # A 3-frame "jump" flicker (0.3 s < 0.6 s) between two walks disappears.
+    an = analyzer_factory([w(0, 49, "walk", 0.30), w(48, 50, "jump", 0.10),
+                           w(51, 99, "walk", 0.35)])
+    segs = an.segments()
+    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == [("walk", 0, 99)]
+
+
+def test_still_only_where_no_window_saw_motion(analyzer_factory):
+    still = WindowMatch(0, 59, "still", 0.0, True, None, ())
+    an = analyzer_factory([still, w(40, 99, "wave", 0.5)])
+    segs = an.segments()
+    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
+        [("still", 0, 39), ("wave", 40, 99)]
+    assert segs[0].view is None and segs[0].to_json()["view"] == {"azimuth_deg": 0.0,
+                                                                    "elevation_deg": 0.0}
+
+
+def test_streaming_feed_checks(analyzer_factory, synthetic_db_inputs):
+    mt, X, entries = synthetic_db_inputs
+    an = CaptureAnalyzer(build_database(X, entries, template=mt), 24.0)
+    with pytest.raises(InputError, match="zero frames"):
+        an.segments()
+    an.feed(0, np.zeros((10, 10), np.uint8))
+    with pytest.raises(InputError, match="frames must be consecutive: got 5 after 0"):
+        an.feed(5, np.zeros((10, 10), np.uint8))
+    with pytest.raises(InputError, match="nobody in view"):
+        an.segments()
+    with pytest.raises(InputError, match="fps must be positive"):
+        CaptureAnalyzer(an.database, 0.0)
