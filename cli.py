@@ -12,6 +12,7 @@ the matching operator in the sidebar.
 import argparse
 import json
 import sys
+import time
 
 from .core.errors import EigenmotionError, InputError
 
@@ -58,8 +59,8 @@ def _cmd_build(args):
 
     from .addon.database_build import build
 
-    if args.blend:
-        bpy.ops.wm.open_mainfile(filepath=args.blend)
+    if args.open:
+        bpy.ops.wm.open_mainfile(filepath=args.open)
 
     def show(step):
         print(f"[{step.done:>4}/{step.total}] {step.message}", flush=True)
@@ -80,8 +81,26 @@ def _cmd_capture(args):
         plate = cv2.imread(args.plate, cv2.IMREAD_COLOR)
         if plate is None:
             raise InputError(f"{args.plate}: cannot read the background plate image")
-    doc, segments, seconds = capture_video(args.video, args.db, start=args.start, end=args.end,
-                                           plate=plate, threshold=args.threshold)
+    keyed = None
+    if args.armature:
+        import bpy
+
+        from .addon.capture_keying import capture_onto
+
+        if args.open:
+            bpy.ops.wm.open_mainfile(filepath=args.open)
+        t0 = time.perf_counter()
+        doc, segments, keyed = capture_onto(args.video, args.db, args.armature, start=args.start,
+                                            end=args.end, plate=plate, threshold=args.threshold)
+        seconds = time.perf_counter() - t0
+        if args.blend:
+            bpy.ops.wm.save_as_mainfile(filepath=args.blend)
+    else:
+        if args.blend:
+            raise InputError("--blend saves the keyed result: give --armature too")
+        doc, segments, seconds = capture_video(args.video, args.db, start=args.start,
+                                               end=args.end, plate=plate,
+                                               threshold=args.threshold)
     if args.json:
         write_json(doc, args.json)
     if not args.quiet:
@@ -89,6 +108,11 @@ def _cmd_capture(args):
             view = "" if s.view is None else f" seen from {s.view[0]:.0f}°/{s.view[1]:.0f}°"
             print(f"{s.start_frame:>6}-{s.end_frame:<6} {s.motion:<18} distance {s.distance:.3f}"
                   f"{'' if s.accepted else ' (unknown)'}{view}")
+    if keyed:
+        print(f"keyed {len(keyed['keyed'])} segments onto {args.armature!r} as action "
+              f"{keyed['action']!r} (bone map {keyed['bone_map']}), frames "
+              f"{keyed['frames'][0]}-{keyed['frames'][1]}" +
+              (f"; saved {args.blend}" if args.blend else ""))
     duration = doc["frame_count"] / doc["fps"]
     print(f"{doc['frame_count']} frames ({duration:.1f} s) in {seconds:.1f} s "
           f"({duration / seconds:.1f}x real time), {len(segments)} segments"
@@ -118,7 +142,7 @@ def build_parser():
     b = sub.add_parser("build", help="film the avatar's motions with the camera ring into a database",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     b.add_argument("--out", required=True, help="motion database file to write (.sqlite)")
-    b.add_argument("--blend", default="", help="open this .blend first (./eigenmotion only; "
+    b.add_argument("--open", default="", help="open this .blend first (./eigenmotion only; "
                    "inside Blender the open file is used)")
     b.add_argument("--avatar", default="", help="armature object to film; empty: the bundled avatar")
     b.add_argument("--variants", type=_names, default=("average",),
@@ -158,6 +182,10 @@ def build_parser():
     c.add_argument("--plate", default="", help="clean background image of the same camera")
     c.add_argument("--threshold", type=float, default=None,
                    help="acceptance distance (default: the database's; none: accept all)")
+    c.add_argument("--armature", default="", help="armature to key the captured motion onto")
+    c.add_argument("--open", default="", help="./eigenmotion only: open this .blend first "
+                   "(inside Blender the open file is used)")
+    c.add_argument("--blend", default="", help="save the file with the keyed armature here")
     c.add_argument("--quiet", action="store_true", help="no segment lines")
     c.set_defaults(func=_cmd_capture)
 

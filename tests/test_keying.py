@@ -1,0 +1,133 @@
+"""Keying avatar motions onto other rigs: the user's character (../shared/data/avatars)."""
+
+import pathlib
+
+import numpy as np
+import pytest
+
+from eigenmotion import cli
+from eigenmotion.core import InputError
+from eigenmotion.core.motion_library import build_clip
+
+AVATARS = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "avatars"
+RIGS = {"quaternius": ("quaternius/modular_men_Casual.glb", "unity_quaternius"),
+        "cesium_man": ("CesiumMan.glb", "cesium_man")}
+
+
+def import_rig(bpy, rel):
+    path = AVATARS / rel
+    if not path.is_file():
+        pytest.skip(f"test avatar not found at {path}")
+    bpy.ops.import_scene.gltf(filepath=str(path))
+    arm = next(o for o in bpy.data.objects if o.type == "ARMATURE")
+    if arm.animation_data:
+        arm.animation_data.action = None
+    meshes = [o for o in bpy.data.objects if o.type == "MESH" and o.find_armature() == arm]
+    return arm, meshes
+
+
+def lowest(meshes):
+    from eigenmotion.addon.avatar_build import evaluated_vertices
+
+    return min(evaluated_vertices(o)[:, 2].min() for o in meshes)
+
+
+@pytest.mark.parametrize("rig", sorted(RIGS))
+@pytest.mark.parametrize("motion", ["walk", "pick_up"])
+def test_library_motion_keys_onto_other_rigs(blend, rig, motion):
+    from eigenmotion.addon.capture_keying import moving_bones
+    from eigenmotion.addon.keying import key_motion_on
+
+    bpy = blend
+    arm, meshes = import_rig(bpy, RIGS[rig][0])
+    bpy.context.scene.frame_set(1)
+    rest_floor = lowest(meshes)
+    clip = build_clip(motion)
+    action, key = key_motion_on(arm, clip.deltas, clip.root)
+    assert key == RIGS[rig][1] and arm.animation_data.action == action
+    frames = range(1, clip.n_frames + 1, 4)
+    moved = moving_bones(arm, frames)
+    legs = {"quaternius": "LowerLeg.L", "cesium_man": "leg_joint_L_2"}[rig]
+    arms = {"quaternius": "UpperArm.R", "cesium_man": "Skeleton_arm_joint_R"}[rig]
+    assert legs in moved and arms in moved
+    floors = []
+    for f in frames:
+        bpy.context.scene.frame_set(f)
+        floors.append(lowest(meshes))
+    # Feet stay on the floor: never more than 5 cm under it, and standing on it.
+    assert min(floors) > rest_floor - 0.05, (rest_floor, floors)
+    assert abs(np.median(floors) - rest_floor) < 0.05, (rest_floor, floors)
+
+
+def test_rekeying_replaces_the_previous_result(blend):
+    from eigenmotion.addon.keying import key_motion_on
+
+    arm, _ = import_rig(blend, RIGS["quaternius"][0])
+    first, _ = key_motion_on(arm, build_clip("walk").deltas, build_clip("walk").root)
+    second, _ = key_motion_on(arm, build_clip("fall").deltas, build_clip("fall").root)
+    assert [a.name for a in blend.data.actions if a.name.startswith("EM_capture")] == ["EM_capture"]
+    assert arm.animation_data.action == second and second.frame_range[1] == build_clip("fall").n_frames
+
+
+def test_unmappable_armature_is_refused(blend):
+    from eigenmotion.addon.keying import key_motion_on
+
+    bpy = blend
+    data = bpy.data.armatures.new("Snake")
+    arm = bpy.data.objects.new("Snake", data)
+    bpy.context.scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode="EDIT")
+    bone = data.edit_bones.new("segment_1")
+    bone.head, bone.tail = (0, 0, 0), (0, 1, 0)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    clip = build_clip("walk")
+    with pytest.raises(InputError, match="has no mappable bones"):
+        key_motion_on(arm, clip.deltas, clip.root)
+    assert not [a for a in bpy.data.actions if a.name.startswith("EM_")]
+
+
+def test_capture_keys_the_recognised_motion(blend, tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "capture_helpers", pathlib.Path(__file__).with_name("test_capture.py"))
+    helpers = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(helpers)
+    bpy = blend
+    db = tmp_path / "db.sqlite"
+    assert cli.main(["build", "--out", str(db), "--actions", ",".join(helpers.MOTIONS),
+                     "--azimuths", "8", "--elevations", "0,30", "--resolution", "128",
+                     "--quiet"]) == 0
+    video = tmp_path / "pick_up.avi"
+    n, _ = helpers.render_footage(bpy, "pick_up", video)
+    arm, _ = import_rig(bpy, RIGS["quaternius"][0])
+    name = arm.name
+    rig_file = tmp_path / "rig.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(rig_file))
+    out = tmp_path / "keyed.blend"
+    assert cli.main(["capture", str(video), "--db", str(db), "--open", str(rig_file),
+                     "--armature", name, "--blend", str(out),
+                     "--plate", str(video.with_suffix(".plate.png")), "--quiet"]) == 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    arm = bpy.data.objects[name]
+    action = arm.animation_data.action
+    assert action.name == "EM_capture"
+    scene = bpy.context.scene
+    # Time-warped from the video's 30 fps onto the scene's frame rate.
+    expected = round(n * scene.render.fps / scene.render.fps_base / 30.0)
+    assert scene.frame_end - scene.frame_start + 1 == expected
+    assert action.frame_range[1] - action.frame_range[0] + 1 == expected
+    import cv2
+
+    from eigenmotion.addon.capture_keying import capture_onto
+
+    plate = cv2.imread(str(video.with_suffix(".plate.png")))
+    _, _, report = capture_onto(str(video), str(db), name, plate=plate)
+    keyed = {}
+    for motion, a, b in report["keyed"]:
+        keyed[motion] = keyed.get(motion, 0) + b - a + 1
+    assert max(keyed, key=keyed.get) == "pick_up", keyed  # the clip is keyed as pick_up
+    assert report["bone_map"] == "unity_quaternius"
+    with pytest.raises(InputError, match="is not an armature object"):
+        capture_onto(str(video), str(db), "NoSuchRig")
