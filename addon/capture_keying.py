@@ -9,16 +9,66 @@ is touched; the result replaces the armature's previous capture action.
 import bpy
 import numpy as np
 
-from ..core.capture_service import capture_video
+from ..core.capture_service import iter_capture_video
 from ..core.errors import InputError
 from ..core.rig_transfer import TARGET_MAPS, detect_target_map
 from ..core.timeline import bake_segments, warp_clip
 from . import keying
 
 
+def _check_armature(armature):
+    arm = bpy.data.objects.get(armature)
+    if arm is None or arm.type != "ARMATURE":
+        raise InputError(f"{armature!r} is not an armature object in this file")
+    return arm, detect_target_map(b.name for b in arm.data.bones)  # fail before the work
+
+
+def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None):
+    """Bake segments into one avatar motion, time-warp it to the scene and key it on ``arm``.
+
+    Returns the keying report (see :func:`capture_onto`).
+    """
+    mapping_name = mapping_name or detect_target_map(b.name for b in arm.data.bones)
+    deltas, root, keyed = bake_segments(segments, n_frames, first_frame=first_frame)
+    if not keyed:
+        raise InputError("no segment matched a library motion that can be keyed "
+                         "(all still, unknown or from BVH entries)")
+    scene = bpy.context.scene
+    scene_fps = scene.render.fps / scene.render.fps_base
+    n_scene = max(1, int(round(deltas.shape[0] * scene_fps / fps)))
+    if n_scene != deltas.shape[0]:
+        deltas, root = warp_clip(deltas, root, n_scene)
+    action, _ = keying.key_motion_on(arm, deltas, root, TARGET_MAPS[mapping_name],
+                                     frame_start=scene.frame_start)
+    scene.frame_end = scene.frame_start + n_scene - 1
+    return {"action": action.name, "bone_map": mapping_name,
+            "frames": (scene.frame_start, scene.frame_end), "keyed": keyed}
+
+
+def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None):
+    """Step by step (yields (frames done, frame count)); returns (doc, segments, report).
+
+    Closing the generator early cancels before anything is keyed.
+    """
+    arm, mapping_name = _check_armature(armature)
+    steps = []
+    gen = iter_capture_video(video, database, start=start, end=end, plate=plate,
+                             threshold=threshold, progress=steps.append)
+    while True:
+        try:
+            next(gen)
+        except StopIteration as done:
+            doc, segments = done.value
+            break
+        yield steps[-1] if steps else (0, 0)
+    report = key_segments(arm, segments, doc["fps"], doc["frame_count"] - start, start,
+                          mapping_name)
+    return doc, segments, report
+
+
 def capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None,
                  progress=None):
-    """Capture ``video`` and key it onto the armature object named ``armature``.
+    """Capture ``video`` and key the recognised motion onto the armature named ``armature``.
 
     Returns
     -------
@@ -27,27 +77,38 @@ def capture_onto(video, database, armature, start=0, end=None, plate=None, thres
         ``action``, ``bone_map``, ``frames`` (scene frame range) and
         ``keyed`` (the segments keyed with a library clip).
     """
-    arm = bpy.data.objects.get(armature)
-    if arm is None or arm.type != "ARMATURE":
-        raise InputError(f"{armature!r} is not an armature object in this file")
-    mapping_name = detect_target_map(b.name for b in arm.data.bones)  # fail before the work
-    doc, segments, _ = capture_video(video, database, start=start, end=end, plate=plate,
-                                     threshold=threshold, progress=progress)
-    deltas, root, keyed = bake_segments(segments, doc["frame_count"] - start, first_frame=start)
-    if not keyed:
-        raise InputError("no segment matched a library motion that can be keyed "
-                         "(all still, unknown or from BVH entries)")
-    scene = bpy.context.scene
-    scene_fps = scene.render.fps / scene.render.fps_base
-    n_scene = max(1, int(round(deltas.shape[0] * scene_fps / doc["fps"])))
-    if n_scene != deltas.shape[0]:
-        deltas, root = warp_clip(deltas, root, n_scene)
-    action, _ = keying.key_motion_on(arm, deltas, root, TARGET_MAPS[mapping_name],
-                                     frame_start=scene.frame_start)
-    scene.frame_end = scene.frame_start + n_scene - 1
-    report = {"action": action.name, "bone_map": mapping_name,
-              "frames": (scene.frame_start, scene.frame_end), "keyed": keyed}
-    return doc, segments, report
+    steps = iter_capture_onto(video, database, armature, start, end, plate, threshold)
+    while True:
+        try:
+            step = next(steps)
+        except StopIteration as done:
+            return done.value
+        if progress is not None:
+            progress(*step)
+
+
+def store_segments(settings, segments, fps, n_frames):
+    """Mirror captured segments into the scene settings (for the panel and re-keying)."""
+    settings.segments.clear()
+    for seg in segments:
+        item = settings.segments.add()
+        item.motion, item.start_frame, item.end_frame = seg.motion, seg.start_frame, seg.end_frame
+        item.distance, item.accepted = seg.distance, seg.accepted
+        item.azimuth, item.elevation = seg.view if seg.view is not None else (0.0, 0.0)
+        item.use_override = False
+    settings.footage_fps, settings.footage_frames = float(fps), int(n_frames)
+
+
+def segments_from_settings(settings):
+    """Segments as stored in the settings, overrides applied."""
+    from ..core.capture import Segment
+
+    out = []
+    for item in settings.segments:
+        motion = item.override if item.use_override else item.motion
+        out.append(Segment(motion, item.start_frame, item.end_frame, item.distance, float("inf"),
+                           item.accepted or item.use_override, (item.azimuth, item.elevation), ()))
+    return out
 
 
 def moving_bones(arm, frames):

@@ -65,4 +65,42 @@ class EIGENMOTION_PT_build(_EigenmotionPanel, bpy.types.Panel):
         col.prop(settings, "template_filter")
 
 
-CLASSES = (EIGENMOTION_PT_main, EIGENMOTION_PT_database, EIGENMOTION_PT_build)
+class EIGENMOTION_UL_segments(bpy.types.UIList):
+    """Captured segments: frames, motion (or its override), distance."""
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        row = layout.row(align=True)
+        row.label(text=f"{item.start_frame}-{item.end_frame}")
+        if item.use_override:
+            row.prop(item, "override", text="")
+        else:
+            row.label(text=item.motion, icon="CHECKMARK" if item.accepted else "QUESTION")
+        row.label(text=f"{item.distance:.2f}")
+        row.prop(item, "use_override", text="", icon="GREASEPENCIL")
+
+
+class EIGENMOTION_PT_capture(_EigenmotionPanel, bpy.types.Panel):
+    bl_idname = "EIGENMOTION_PT_capture"
+    bl_label = "Capture"
+    bl_parent_id = "EIGENMOTION_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        s = context.scene.eigenmotion
+        layout.prop(s, "footage_path", text="")
+        row = layout.row(align=True)
+        row.prop(s, "footage_start")
+        row.prop(s, "footage_end")
+        layout.prop(s, "plate_path")
+        layout.prop(s, "target")
+        layout.operator("eigenmotion.capture_footage", icon="TRACKING")
+        if s.capture_status:
+            layout.label(text=s.capture_status)
+        if len(s.segments):
+            layout.template_list("EIGENMOTION_UL_segments", "", s, "segments", s,
+                                 "segment_index", rows=5)
+            layout.operator("eigenmotion.rekey_segments", icon="FILE_REFRESH")
+
+
+CLASSES = (EIGENMOTION_PT_main, EIGENMOTION_PT_database, EIGENMOTION_PT_build,
+           EIGENMOTION_UL_segments, EIGENMOTION_PT_capture)

@@ -3,6 +3,7 @@
 import bpy
 from bpy.props import (
     BoolProperty,
+    CollectionProperty,
     EnumProperty,
     FloatProperty,
     IntProperty,
@@ -13,6 +14,29 @@ from bpy.props import (
 
 def _is_armature(_self, obj):
     return obj.type == "ARMATURE"
+
+
+def _motion_items(_self, _context):
+    from ..core.motion_library import MOTION_IDS, motion_spec
+
+    items = [(m, motion_spec(m).label, motion_spec(m).description) for m in MOTION_IDS]
+    return items + [("still", "Still", "No motion"), ("unknown", "Unknown", "Not in the database")]
+
+
+class EIGENMOTION_PG_segment(bpy.types.PropertyGroup):
+    """One captured segment, as the panel lists it (the motion can be overridden)."""
+
+    motion: StringProperty(name="Motion", description="Matched database motion id")
+    override: EnumProperty(name="Key As", items=_motion_items,
+                           description="Motion to key for this segment when re-keying")
+    use_override: BoolProperty(name="Override", default=False,
+                               description="Key the chosen motion instead of the matched one")
+    start_frame: IntProperty(name="Start", description="First footage frame (0-based)")
+    end_frame: IntProperty(name="End", description="Last footage frame (inclusive)")
+    distance: FloatProperty(name="Distance", description="Eigenspace distance of the match")
+    accepted: BoolProperty(name="Accepted", description="Distance under the threshold")
+    azimuth: FloatProperty(name="Azimuth", description="Matched ring camera azimuth (deg)")
+    elevation: FloatProperty(name="Elevation", description="Matched ring camera elevation (deg)")
 
 
 class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
@@ -68,6 +92,23 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
                                   subtype="FACTOR")
     build_status: StringProperty(name="Build Status", default="")
 
+    # -- capture ------------------------------------------------------------
+    footage_path: StringProperty(name="Footage", subtype="FILE_PATH", default="",
+                                 description="Video file or image-sequence folder of one person")
+    footage_start: IntProperty(name="First Frame", default=0, min=0,
+                               description="First footage frame to capture (0-based)")
+    footage_end: IntProperty(name="Last Frame", default=-1, min=-1,
+                             description="Last footage frame (inclusive); -1: to the end")
+    plate_path: StringProperty(name="Background Plate", subtype="FILE_PATH", default="",
+                               description="Optional clean background image of the same camera")
+    target: PointerProperty(name="Character", type=bpy.types.Object, poll=_is_armature,
+                            description="Armature to key the captured motion onto")
+    footage_fps: FloatProperty(name="Footage fps", default=0.0)
+    footage_frames: IntProperty(name="Footage frames", default=0)
+    segments: CollectionProperty(type=EIGENMOTION_PG_segment)
+    segment_index: IntProperty(name="Segment", default=0)
+    capture_status: StringProperty(name="Capture Status", default="")
+
 
 def attach():
     """Hang the settings on every scene as a PropertyGroup pointer."""
@@ -78,4 +119,4 @@ def detach():
     del bpy.types.Scene.eigenmotion
 
 
-CLASSES = (EIGENMOTION_PG_settings,)
+CLASSES = (EIGENMOTION_PG_segment, EIGENMOTION_PG_settings)

@@ -8,10 +8,30 @@ import time
 
 from .capture import CaptureAnalyzer, segments_to_json
 from .database import MotionDatabase
-from .errors import InputError
+from .errors import CancelledError, InputError
 from .footage import open_footage, silhouettes
 
 __all__ = ["capture_video", "write_json"]
+
+
+def iter_capture_video(video, database, start=0, end=None, plate=None, threshold=None,
+                       progress=None):
+    """Generator form of :func:`capture_video`: yields every 25 frames, returns (doc, segments)."""
+    db = database if isinstance(database, MotionDatabase) else MotionDatabase.load(database)
+    info = open_footage(video)
+    analyzer = CaptureAnalyzer(db, info.fps, threshold=threshold)
+    decoded = 0
+    for i, mask in silhouettes(video, start, end, plate=plate):
+        analyzer.feed(i, mask)
+        decoded = i + 1
+        if i % 25 == 0:
+            if progress is not None:
+                progress((i - start, info.frame_count))
+            yield
+    if decoded == 0:
+        raise InputError(f"{video}: zero frames decoded in the range {start}-{end}")
+    segments = analyzer.segments()
+    return segments_to_json(video, info.fps, decoded, db.path or "", segments), segments
 
 
 def capture_video(video, database, start=0, end=None, plate=None, threshold=None,
@@ -29,7 +49,7 @@ def capture_video(video, database, start=0, end=None, plate=None, threshold=None
         Clean background image.
     threshold : float, optional
         Acceptance distance (default: the database's).
-    progress : callable(frames_done, frame_count), optional
+    progress : callable((frames_done, frame_count)), optional
     should_cancel : callable() -> bool, optional
 
     Returns
@@ -38,24 +58,16 @@ def capture_video(video, database, start=0, end=None, plate=None, threshold=None
         The JSON document, the segments, and the wall time.
     """
     t0 = time.perf_counter()
-    db = database if isinstance(database, MotionDatabase) else MotionDatabase.load(database)
-    info = open_footage(video)
-    analyzer = CaptureAnalyzer(db, info.fps, threshold=threshold)
-    decoded = 0
-    for i, mask in silhouettes(video, start, end, plate=plate):
-        analyzer.feed(i, mask)
-        decoded = i + 1
-        if progress is not None and i % 25 == 0:
-            progress(i - start, info.frame_count)
+    steps = iter_capture_video(video, database, start, end, plate, threshold, progress)
+    while True:
+        try:
+            next(steps)
+        except StopIteration as done:
+            doc, segments = done.value
+            return doc, segments, time.perf_counter() - t0
         if should_cancel is not None and should_cancel():
-            from .errors import CancelledError
-
+            steps.close()
             raise CancelledError("capture cancelled; nothing was written")
-    if decoded == 0:
-        raise InputError(f"{video}: zero frames decoded in the range {start}-{end}")
-    segments = analyzer.segments()
-    doc = segments_to_json(video, info.fps, decoded, db.path or "", segments)
-    return doc, segments, time.perf_counter() - t0
 
 
 def write_json(doc, path):

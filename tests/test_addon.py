@@ -34,6 +34,7 @@ def test_registration_adds_settings_operator_and_panels(blend):
 
 
 def test_every_addon_module_ends_with_classes():
+    import ast
     import importlib
     import pathlib
 
@@ -42,8 +43,8 @@ def test_every_addon_module_ends_with_classes():
             continue
         module = importlib.import_module(f"eigenmotion.addon.{path.stem}")
         assert isinstance(module.CLASSES, tuple), path.name
-        last = [line for line in path.read_text().splitlines() if line.strip()][-1]
-        assert last.startswith("CLASSES = ("), path.name
+        last = ast.parse(path.read_text()).body[-1]
+        assert isinstance(last, ast.Assign) and last.targets[0].id == "CLASSES", path.name
         for cls in module.CLASSES:
             if cls.__name__.startswith("EIGENMOTION_OT_"):
                 assert cls.bl_idname.startswith("eigenmotion.")

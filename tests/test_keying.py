@@ -131,3 +131,36 @@ def test_capture_keys_the_recognised_motion(blend, tmp_path):
     assert report["bone_map"] == "unity_quaternius"
     with pytest.raises(InputError, match="is not an armature object"):
         capture_onto(str(video), str(db), "NoSuchRig")
+
+
+def test_capture_operator_stores_segments_and_rekeys_overrides(blend, tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "capture_helpers", pathlib.Path(__file__).with_name("test_capture.py"))
+    helpers = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(helpers)
+    bpy = blend
+    db = tmp_path / "db.sqlite"
+    assert cli.main(["build", "--out", str(db), "--actions", "walk,pick_up,fall", "--azimuths", "8",
+                     "--elevations", "0,30", "--resolution", "128", "--quiet"]) == 0
+    video = tmp_path / "walk.avi"
+    helpers.render_footage(bpy, "walk", video, azimuth=67.5)
+    arm, _ = import_rig(bpy, RIGS["quaternius"][0])
+    s = bpy.context.scene.eigenmotion
+    with pytest.raises(RuntimeError, match="Choose the footage"):
+        bpy.ops.eigenmotion.capture_footage()
+    s.footage_path, s.database_path, s.target = str(video), str(db), arm
+    s.plate_path = str(video.with_suffix(".plate.png"))
+    assert bpy.ops.eigenmotion.capture_footage() == {"FINISHED"}
+    assert len(s.segments) >= 1 and "keyed onto" in s.capture_status
+    first = arm.animation_data.action
+    assert first.name == "EM_capture"
+    # Override every segment as a fall and key again: the pose at the end is lying.
+    for item in s.segments:
+        item.use_override, item.override = True, "fall"
+    assert bpy.ops.eigenmotion.rekey_segments() == {"FINISHED"}
+    bpy.context.scene.frame_set(bpy.context.scene.frame_end)
+    hips = arm.pose.bones["Hips"]
+    assert (arm.matrix_world @ hips.head).z < 0.5
+    assert len([a for a in bpy.data.actions if a.name.startswith("EM_capture")]) == 1

@@ -1,0 +1,136 @@
+"""Capture operators: film footage into segments and key them; re-key after overrides."""
+
+import bpy
+
+from ..core.errors import EigenmotionError, InputError
+from . import capture_keying
+
+
+def _inputs(context):
+    s = context.scene.eigenmotion
+    if not s.footage_path:
+        raise InputError("Choose the footage (a video file or an image folder) first")
+    if not s.database_path:
+        raise InputError("Choose the motion database first")
+    if s.target is None:
+        raise InputError("Choose the character armature to key")
+    plate = None
+    if s.plate_path:
+        import cv2
+
+        plate = cv2.imread(bpy.path.abspath(s.plate_path), cv2.IMREAD_COLOR)
+        if plate is None:
+            raise InputError(f"{s.plate_path}: cannot read the background plate image")
+    end = None if s.footage_end < 0 else s.footage_end
+    return (bpy.path.abspath(s.footage_path), bpy.path.abspath(s.database_path), s.target.name,
+            s.footage_start, end, plate)
+
+
+class EIGENMOTION_OT_capture_footage(bpy.types.Operator):
+    """Find the database's motions in the footage and key them onto the character"""
+
+    bl_idname = "eigenmotion.capture_footage"
+    bl_label = "Capture Footage"
+    bl_options = {"REGISTER", "UNDO"}
+
+    _steps = None
+    _timer = None
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and hasattr(context.scene, "eigenmotion")
+
+    def _finish(self, context, result):
+        doc, segments, report = result
+        s = context.scene.eigenmotion
+        capture_keying.store_segments(s, segments, doc["fps"], doc["frame_count"])
+        s.capture_status = (f"{len(segments)} segments, {len(report['keyed'])} keyed onto "
+                            f"{s.target.name} (bone map {report['bone_map']})")
+        self.report({"INFO"}, f"Captured: {s.capture_status}")
+
+    def execute(self, context):
+        # Background mode has no event loop: capture synchronously.
+        try:
+            result = capture_keying.capture_onto(*_inputs(context))
+        except EigenmotionError as exc:
+            context.scene.eigenmotion.capture_status = str(exc)
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        self._finish(context, result)
+        return {"FINISHED"}
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            return self.execute(context)
+        try:
+            self._steps = capture_keying.iter_capture_onto(*_inputs(context))
+        except EigenmotionError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        wm = context.window_manager
+        wm.progress_begin(0, 1)
+        self._timer = wm.event_timer_add(0.01, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def _stop(self, context):
+        context.window_manager.event_timer_remove(self._timer)
+        context.window_manager.progress_end()
+
+    def modal(self, context, event):
+        s = context.scene.eigenmotion
+        if event.type == "ESC":
+            self._steps.close()  # nothing has been keyed yet
+            self._stop(context)
+            s.capture_status = "cancelled; nothing was keyed"
+            self.report({"WARNING"}, "Capture cancelled; nothing was keyed")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        try:
+            done, total = next(self._steps)
+        except StopIteration as result:
+            self._stop(context)
+            self._finish(context, result.value)
+            return {"FINISHED"}
+        except EigenmotionError as exc:
+            self._stop(context)
+            s.capture_status = str(exc)
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        if total:
+            context.window_manager.progress_update(done / total)
+        s.capture_status = f"frame {done}/{total} (Esc cancels)"
+        return {"RUNNING_MODAL"}
+
+
+class EIGENMOTION_OT_rekey_segments(bpy.types.Operator):
+    """Key the listed segments again, with the motions chosen in the list"""
+
+    bl_idname = "eigenmotion.rekey_segments"
+    bl_label = "Re-key Segments"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        s = getattr(context.scene, "eigenmotion", None)
+        return s is not None and len(s.segments) > 0
+
+    def execute(self, context):
+        s = context.scene.eigenmotion
+        try:
+            if s.target is None:
+                raise InputError("Choose the character armature to key")
+            segments = capture_keying.segments_from_settings(s)
+            report = capture_keying.key_segments(s.target, segments, s.footage_fps,
+                                                 s.footage_frames - s.footage_start,
+                                                 s.footage_start)
+        except EigenmotionError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        s.capture_status = f"re-keyed {len(report['keyed'])} segments onto {s.target.name}"
+        self.report({"INFO"}, s.capture_status)
+        return {"FINISHED"}
+
+
+CLASSES = (EIGENMOTION_OT_capture_footage, EIGENMOTION_OT_rekey_segments)
