@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture lint clean assets docs
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic lint clean assets docs
 
 setup: $(STAMP)
 
@@ -25,7 +25,7 @@ demo: setup
 	./eigenmotion build --out build/demo/library.sqlite
 	./eigenmotion info build/demo/library.sqlite
 
-bench: bench-index bench-template bench-build bench-capture
+bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic
 
 bench-index: setup
 	$(PY) -m bench.index
@@ -40,6 +40,9 @@ bench-build: setup
 bench-capture: setup
 	test -f build/demo/library.sqlite || ./eigenmotion build --out build/demo/library.sqlite --quiet
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -m bench.capture
+
+bench-capture-synthetic: setup
+	$(PY) -m bench.capture_synthetic
 
 # Regenerate the bundled avatar .blend, then the contact sheet from it.
 assets: setup

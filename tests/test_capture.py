@@ -8,7 +8,6 @@ import pytest
 
 from eigenmotion import cli
 from eigenmotion.core import DatabaseError, InputError
-from eigenmotion.core.camera import PinholeCamera, ring_poses
 from eigenmotion.core.capture_service import capture_video
 
 MOTIONS = ("pick_up", "walk", "fall", "sit_down", "wave_one_hand")
@@ -23,37 +22,12 @@ def small_db(registered, tmp_path_factory):
     return path
 
 
-def render_footage(bpy, motion, path, azimuth=22.5, elevation=15.0, size=(320, 240), seed=0):
-    """The avatar playing ``motion`` over a textured room, with sensor noise, as an AVI."""
-    from eigenmotion.addon import avatar_build as ab
-    from eigenmotion.addon.database_build import ASSET_BLEND
-    from eigenmotion.core.raster import ClosedMeshRasteriser
+def render_footage(bpy, motion, path, azimuth=22.5, elevation=15.0):
+    """Heavy-bodied avatar footage over a textured room with noise (see synthetic_footage)."""
+    from eigenmotion.addon.synthetic_footage import render_avatar_footage
 
-    bpy.ops.wm.open_mainfile(filepath=str(ASSET_BLEND))
-    arm, body = bpy.data.objects[ab.ARMATURE_NAME], bpy.data.objects[ab.BODY_NAME]
-    body.data.shape_keys.key_blocks["heavy"].value = 1.0   # another body than the database's
-    action = bpy.data.actions[ab.ACTION_PREFIX + motion]
-    ab.assign_action(arm, action)
-    _, tris = ab.mesh_arrays(body.data)
-    fast = ClosedMeshRasteriser(tris)
-    view = ring_poses((0.0, -0.3, 0.8), 6.0, 16, (elevation,))[int(azimuth // 22.5)]
-    cam = PinholeCamera(view.matrix_world, 30.0, 36.0, 24.0, "AUTO", size)
-    rng = np.random.default_rng(seed)
-    room = cv2.GaussianBlur(rng.integers(60, 200, (size[1], size[0], 3)).astype(np.uint8), (0, 0), 3)
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, size)
-    still = 20  # frames of the person standing before and after the motion
-    frames = [1] * still + list(range(1, int(action.frame_end) + 1)) + [int(action.frame_end)] * still
-    for f in frames:
-        bpy.context.scene.frame_set(f)
-        mask = fast.render_cameras(ab.evaluated_vertices(body), [cam], (size[1], size[0]))[0] > 0
-        img = room.copy()
-        img[mask] = (40, 70, 150)
-        img = np.clip(img.astype(np.int16) + rng.normal(0, 4, img.shape), 0, 255).astype(np.uint8)
-        writer.write(img)
-    writer.release()
-    cv2.imwrite(str(path.with_suffix(".plate.png")), room)
-    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
-    return len(frames), still
+    n, (first, last) = render_avatar_footage(motion, path, azimuth, elevation)
+    return n, first
 
 
 def test_pick_up_footage_is_captured_as_pick_up(blend, small_db, tmp_path):
