@@ -38,10 +38,17 @@ def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None)
     n_scene = max(1, int(round(deltas.shape[0] * scene_fps / fps)))
     if n_scene != deltas.shape[0]:
         deltas, root = warp_clip(deltas, root, n_scene)
+    facing = None
+    if scene.camera is not None:
+        # Seen from the scene camera as the matched ring camera saw the avatar.
+        views = [(s.end_frame - s.start_frame, s.view) for s in segments
+                 if s.view is not None and s.motion in {k[0] for k in keyed}]
+        if views:
+            facing = keying.facing_for_camera(arm, scene.camera, max(views)[1][0])
     action, _ = keying.key_motion_on(arm, deltas, root, TARGET_MAPS[mapping_name],
-                                     frame_start=scene.frame_start)
+                                     frame_start=scene.frame_start, facing=facing)
     scene.frame_end = scene.frame_start + n_scene - 1
-    return {"action": action.name, "bone_map": mapping_name,
+    return {"action": action.name, "bone_map": mapping_name, "facing": facing,
             "frames": (scene.frame_start, scene.frame_end), "keyed": keyed}
 
 

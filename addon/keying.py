@@ -30,8 +30,12 @@ def target_skeleton(arm):
     return TargetSkeleton(tuple(b.name for b in bones), parents, heads), m3 / scale, scale
 
 
-def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, frame_start=1):
+def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, frame_start=1,
+                  facing=None):
     """Retarget an avatar motion onto ``arm`` and key it as ``action_name`` (replaced if present).
+
+    ``facing`` (radians, world) turns the character, see
+    :func:`..core.rig_transfer.transfer`.
 
     Returns
     -------
@@ -43,7 +47,7 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
         mapping = TARGET_MAPS[key]
     else:
         key = "custom"
-    rot_w, hips_w = transfer(deltas, root, skeleton, mapping)
+    rot_w, hips_w = transfer(deltas, root, skeleton, mapping, facing=facing)
     rest = []
     for b in arm.data.bones:
         r = np.array(b.matrix_local)[:3, :3]
@@ -58,11 +62,20 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
     slot, new_fcurve = _fcurve_maker(action, arm)
     frames = np.arange(frame_start, frame_start + deltas.shape[0], dtype=np.float64)
     keyed = set(mapping.values())
+    # What each bone will actually do: its own rotation if keyed, else its parent's
+    # (an unkeyed bone keeps its rest pose relative to the parent; a root stays put).
+    actual = np.empty_like(rot_a)
+    for i, bone in enumerate(arm.data.bones):
+        p = skeleton.parents[i]
+        if bone.name in keyed:
+            actual[:, i] = rot_a[:, i]
+        else:
+            actual[:, i] = actual[:, p] if p >= 0 else np.eye(3)
     for i, bone in enumerate(arm.data.bones):
         if bone.name not in keyed:
             continue
         p = skeleton.parents[i]
-        rel = rot_a[:, i] if p < 0 else np.swapaxes(rot_a[:, p], 1, 2) @ rot_a[:, i]
+        rel = rot_a[:, i] if p < 0 else np.swapaxes(actual[:, p], 1, 2) @ rot_a[:, i]
         local = matrix_to_quaternion(rest[i].T @ rel @ rest[i])
         for t in range(1, local.shape[0]):
             if np.dot(local[t], local[t - 1]) < 0:
@@ -79,6 +92,19 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
     action.use_fake_user = True
     assign_action(arm, action, slot)
     return action, key
+
+
+def facing_for_camera(arm, camera, azimuth_deg):
+    """World front angle that puts ``camera`` at ``azimuth_deg`` around the character.
+
+    Azimuth 0 is in front of the character, positive towards its left, as the
+    ring cameras are placed around the avatar.
+    """
+    skeleton, _, _ = target_skeleton(arm)
+    centre = skeleton.heads.mean(axis=0)
+    to_cam = np.array(camera.matrix_world.translation) - centre
+    # The camera's bearing is the front's bearing plus the azimuth.
+    return float(np.arctan2(to_cam[1], to_cam[0]) - np.radians(azimuth_deg))
 
 
 CLASSES = ()

@@ -125,7 +125,7 @@ def detect_target_map(bone_names):
     return best
 
 
-def transfer(deltas, root, target, mapping):
+def transfer(deltas, root, target, mapping, facing=None):
     """World-space rotations of the target's bones, and its hips offset, per frame.
 
     Parameters
@@ -135,6 +135,9 @@ def transfer(deltas, root, target, mapping):
     target : TargetSkeleton
     mapping : dict
         Avatar bone → target bone name (a :data:`TARGET_MAPS` preset or a custom map).
+    facing : float, optional
+        World angle (radians, from +x towards +y) the character's front should
+        have at its rest orientation; None keeps the target's own rest facing.
 
     Returns
     -------
@@ -192,6 +195,13 @@ def transfer(deltas, root, target, mapping):
     lowest = joints[:, feet, 2].min(axis=1)
     rest_lowest = target.heads[feet, 2].min()
     offset[:, 2] += rest_lowest + soles * scale - lowest
+    if facing is not None:
+        # Turn the whole performance about the vertical through the hips.
+        front = yaw - np.pi / 2          # the target's rest front (its -y turned by `turn`)
+        c, s = np.cos(facing - front), np.sin(facing - front)
+        spin = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        rot = spin @ rot
+        offset = offset @ spin.T
     return rot, offset
 
 

@@ -164,3 +164,29 @@ def test_capture_operator_stores_segments_and_rekeys_overrides(blend, tmp_path):
     hips = arm.pose.bones["Hips"]
     assert (arm.matrix_world @ hips.head).z < 0.5
     assert len([a for a in bpy.data.actions if a.name.startswith("EM_capture")]) == 1
+
+
+@pytest.mark.parametrize("azimuth", [0.0, 90.0, 210.0])
+def test_facing_puts_the_scene_camera_where_the_ring_camera_was(blend, azimuth):
+    import mathutils
+
+    from eigenmotion.addon.keying import facing_for_camera, key_motion_on
+
+    bpy = blend
+    arm, _ = import_rig(bpy, RIGS["quaternius"][0])
+    cam = bpy.data.objects.new("Cam", bpy.data.cameras.new("Cam"))
+    bpy.context.scene.collection.objects.link(cam)
+    cam.location = mathutils.Vector((3.0, 4.0, 1.5))
+    bpy.context.view_layer.update()
+    clip = build_clip("walk")
+    key_motion_on(arm, clip.deltas, clip.root, facing=facing_for_camera(arm, cam, azimuth))
+    bpy.context.scene.frame_set(1)
+    world = arm.matrix_world
+    left = (world @ arm.pose.bones["UpperLeg.L"].head) - (world @ arm.pose.bones["UpperLeg.R"].head)
+    left.z = 0
+    front = mathutils.Vector((left.y, -left.x, 0.0)).normalized()  # left turned by -90°
+    to_cam = cam.location - world @ arm.pose.bones["Hips"].head
+    to_cam.z = 0
+    angle = np.degrees(front.xy.angle_signed(to_cam.xy.normalized()))
+    # angle_signed is clockwise-positive; the ring's azimuth turns towards the left (counter-clockwise).
+    assert (-angle - azimuth + 180) % 360 - 180 == pytest.approx(0.0, abs=3.0)
