@@ -91,7 +91,8 @@ def _cmd_capture(args):
             bpy.ops.wm.open_mainfile(filepath=args.open)
         t0 = time.perf_counter()
         doc, segments, keyed = capture_onto(args.video, args.db, args.armature, start=args.start,
-                                            end=args.end, plate=plate, threshold=args.threshold)
+                                            end=args.end, plate=plate, threshold=args.threshold,
+                                            nla=args.nla)
         seconds = time.perf_counter() - t0
         if args.blend:
             bpy.ops.wm.save_as_mainfile(filepath=args.blend)
@@ -186,6 +187,8 @@ def build_parser():
     c.add_argument("--open", default="", help="./eigenmotion only: open this .blend first "
                    "(inside Blender the open file is used)")
     c.add_argument("--blend", default="", help="save the file with the keyed armature here")
+    c.add_argument("--nla", action="store_true",
+                   help="one NLA strip per segment (blending in) instead of one baked action")
     c.add_argument("--quiet", action="store_true", help="no segment lines")
     c.set_defaults(func=_cmd_capture)
 

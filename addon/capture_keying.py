@@ -23,8 +23,13 @@ def _check_armature(armature):
     return arm, detect_target_map(b.name for b in arm.data.bones)  # fail before the work
 
 
-def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None):
+def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None, nla=False,
+                 blend_frames=4):
     """Bake segments into one avatar motion, time-warp it to the scene and key it on ``arm``.
+
+    With ``nla`` each keyed segment becomes its own action on an NLA strip
+    (one track per segment, later ones above, each blending in over
+    ``blend_frames`` and holding its last pose); otherwise one baked action.
 
     Returns the keying report (see :func:`capture_onto`).
     """
@@ -45,14 +50,46 @@ def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None)
                  if s.view is not None and s.motion in {k[0] for k in keyed}]
         if views:
             facing = keying.facing_for_camera(arm, scene.camera, max(views)[1][0])
-    action, _ = keying.key_motion_on(arm, deltas, root, TARGET_MAPS[mapping_name],
-                                     frame_start=scene.frame_start, facing=facing)
+    mapping = TARGET_MAPS[mapping_name]
+    action, _ = keying.key_motion_on(arm, deltas, root, mapping, frame_start=scene.frame_start,
+                                     facing=facing)
     scene.frame_end = scene.frame_start + n_scene - 1
-    return {"action": action.name, "bone_map": mapping_name, "facing": facing,
+    name = action.name
+    if nla:
+        _to_nla(arm, deltas, root, keyed, mapping, facing, scene.frame_start, scene_fps / fps,
+                first_frame, blend_frames)
+        name = f"{len(keyed)} NLA strips"
+    return {"action": name, "bone_map": mapping_name, "facing": facing,
             "frames": (scene.frame_start, scene.frame_end), "keyed": keyed}
 
 
-def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None):
+def _to_nla(arm, deltas, root, keyed, mapping, facing, frame_start, ratio, first_frame, blend):
+    """Replace the baked action by one NLA strip per keyed segment."""
+    ad = arm.animation_data
+    for track in [t for t in ad.nla_tracks if t.name.startswith(keying.CAPTURE_ACTION)]:
+        ad.nla_tracks.remove(track)
+    for old in [a for a in bpy.data.actions if a.name.startswith(keying.CAPTURE_ACTION + "_")]:
+        bpy.data.actions.remove(old)
+    for i, (motion, a, b) in enumerate(keyed):
+        s0 = int(round((a - first_frame) * ratio))
+        s1 = max(s0, int(round((b - first_frame + 1) * ratio)) - 1)
+        name = f"{keying.CAPTURE_ACTION}_{i:02d}_{motion}"
+        action, _ = keying.key_motion_on(arm, deltas[s0:s1 + 1], root[s0:s1 + 1], mapping,
+                                         action_name=name, frame_start=frame_start + s0,
+                                         facing=facing)
+        ad.action = None
+        track = ad.nla_tracks.new()
+        track.name = name
+        strip = track.strips.new(name, frame_start + s0, action)
+        strip.extrapolation = "HOLD_FORWARD" if i else "HOLD"
+        strip.blend_in = min(blend, (s1 - s0) // 2) if i else 0
+    baked = bpy.data.actions.get(keying.CAPTURE_ACTION)
+    if baked is not None:
+        bpy.data.actions.remove(baked)
+
+
+def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None,
+                      nla=False):
     """Step by step (yields (frames done, frame count)); returns (doc, segments, report).
 
     Closing the generator early cancels before anything is keyed.
@@ -69,12 +106,12 @@ def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, 
             break
         yield steps[-1] if steps else (0, 0)
     report = key_segments(arm, segments, doc["fps"], doc["frame_count"] - start, start,
-                          mapping_name)
+                          mapping_name, nla=nla)
     return doc, segments, report
 
 
 def capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None,
-                 progress=None):
+                 progress=None, nla=False):
     """Capture ``video`` and key the recognised motion onto the armature named ``armature``.
 
     Returns
@@ -84,7 +121,7 @@ def capture_onto(video, database, armature, start=0, end=None, plate=None, thres
         ``action``, ``bone_map``, ``frames`` (scene frame range) and
         ``keyed`` (the segments keyed with a library clip).
     """
-    steps = iter_capture_onto(video, database, armature, start, end, plate, threshold)
+    steps = iter_capture_onto(video, database, armature, start, end, plate, threshold, nla)
     while True:
         try:
             step = next(steps)

@@ -22,8 +22,9 @@ def _inputs(context):
         if plate is None:
             raise InputError(f"{s.plate_path}: cannot read the background plate image")
     end = None if s.footage_end < 0 else s.footage_end
-    return (bpy.path.abspath(s.footage_path), bpy.path.abspath(s.database_path), s.target.name,
-            s.footage_start, end, plate)
+    return {"video": bpy.path.abspath(s.footage_path),
+            "database": bpy.path.abspath(s.database_path), "armature": s.target.name,
+            "start": s.footage_start, "end": end, "plate": plate, "nla": s.use_nla}
 
 
 class EIGENMOTION_OT_capture_footage(bpy.types.Operator):
@@ -51,7 +52,7 @@ class EIGENMOTION_OT_capture_footage(bpy.types.Operator):
     def execute(self, context):
         # Background mode has no event loop: capture synchronously.
         try:
-            result = capture_keying.capture_onto(*_inputs(context))
+            result = capture_keying.capture_onto(**_inputs(context))
         except EigenmotionError as exc:
             context.scene.eigenmotion.capture_status = str(exc)
             self.report({"ERROR"}, str(exc))
@@ -63,7 +64,7 @@ class EIGENMOTION_OT_capture_footage(bpy.types.Operator):
         if bpy.app.background:
             return self.execute(context)
         try:
-            self._steps = capture_keying.iter_capture_onto(*_inputs(context))
+            self._steps = capture_keying.iter_capture_onto(**_inputs(context))
         except EigenmotionError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
@@ -124,7 +125,7 @@ class EIGENMOTION_OT_rekey_segments(bpy.types.Operator):
             segments = capture_keying.segments_from_settings(s)
             report = capture_keying.key_segments(s.target, segments, s.footage_fps,
                                                  s.footage_frames - s.footage_start,
-                                                 s.footage_start)
+                                                 s.footage_start, nla=s.use_nla)
         except EigenmotionError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}

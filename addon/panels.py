@@ -93,6 +93,7 @@ class EIGENMOTION_PT_capture(_EigenmotionPanel, bpy.types.Panel):
         row.prop(s, "footage_end")
         layout.prop(s, "plate_path")
         layout.prop(s, "target")
+        layout.prop(s, "use_nla")
         layout.operator("eigenmotion.capture_footage", icon="TRACKING")
         if s.capture_status:
             layout.label(text=s.capture_status)

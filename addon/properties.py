@@ -103,6 +103,9 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
                                description="Optional clean background image of the same camera")
     target: PointerProperty(name="Character", type=bpy.types.Object, poll=_is_armature,
                             description="Armature to key the captured motion onto")
+    use_nla: BoolProperty(name="NLA Strips", default=False,
+                          description="One NLA strip per segment, blending in, instead of one "
+                                      "baked action")
     footage_fps: FloatProperty(name="Footage fps", default=0.0)
     footage_frames: IntProperty(name="Footage frames", default=0)
     segments: CollectionProperty(type=EIGENMOTION_PG_segment)

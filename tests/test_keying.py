@@ -190,3 +190,26 @@ def test_facing_puts_the_scene_camera_where_the_ring_camera_was(blend, azimuth):
     angle = np.degrees(front.xy.angle_signed(to_cam.xy.normalized()))
     # angle_signed is clockwise-positive; the ring's azimuth turns towards the left (counter-clockwise).
     assert (-angle - azimuth + 180) % 360 - 180 == pytest.approx(0.0, abs=3.0)
+
+
+def test_segments_as_nla_strips(blend, tmp_path):
+    from eigenmotion.addon.capture_keying import key_segments
+    from eigenmotion.core.capture import Segment
+
+    bpy = blend
+    arm, _ = import_rig(bpy, RIGS["quaternius"][0])
+    bpy.context.scene.render.fps = 25
+    segs = [Segment("walk", 0, 49, 0.3, 1.0, True, (0.0, 0.0), ()),
+            Segment("still", 50, 59, 0.0, 1.0, True, None, ()),
+            Segment("fall", 60, 129, 0.4, 1.0, True, (90.0, 0.0), ())]
+    for _ in range(2):  # re-running replaces the strips
+        report = key_segments(arm, segs, 25.0, 130, nla=True)
+    tracks = [t for t in arm.animation_data.nla_tracks]
+    assert [t.name for t in tracks] == ["EM_capture_00_walk", "EM_capture_01_fall"]
+    strips = [t.strips[0] for t in tracks]
+    assert strips[0].frame_start == 1 and strips[1].frame_start == 61
+    assert strips[1].blend_in == 4 and strips[1].extrapolation == "HOLD_FORWARD"
+    assert arm.animation_data.action is None and "EM_capture" not in bpy.data.actions
+    assert report["keyed"] == [("walk", 0, 49), ("fall", 60, 129)]
+    bpy.context.scene.frame_set(130)
+    assert (arm.matrix_world @ arm.pose.bones["Hips"].head).z < 0.5  # lying after the fall
