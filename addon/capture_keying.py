@@ -131,6 +131,26 @@ def capture_onto(video, database, armature, start=0, end=None, plate=None, thres
             progress(*step)
 
 
+PREVIEW_PREFIX = "EM_preview_"
+
+
+def store_previews(segments, database_path):
+    """One image per segment: its footage template beside the matched database template."""
+    from ..core.capture import preview
+    from ..core.database import MotionDatabase
+
+    for old in [i for i in bpy.data.images if i.name.startswith(PREVIEW_PREFIX)]:
+        bpy.data.images.remove(old)
+    with MotionDatabase.load(database_path) as db:
+        for i, seg in enumerate(segments):
+            grey = preview(seg, db).astype(np.float32) / 255.0
+            h, w = grey.shape
+            image = bpy.data.images.new(f"{PREVIEW_PREFIX}{i:02d}", w, h, alpha=False)
+            rgba = np.dstack([grey, grey, grey, np.ones_like(grey)])[::-1]  # Blender: bottom row first
+            image.pixels.foreach_set(rgba.ravel())
+            image.pack()
+
+
 def store_segments(settings, segments, fps, n_frames):
     """Mirror captured segments into the scene settings (for the panel and re-keying)."""
     settings.segments.clear()

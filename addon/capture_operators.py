@@ -1,15 +1,27 @@
 """Capture operators: film footage into segments and key them; re-key after overrides."""
 
+import pathlib
+
 import bpy
 
 from ..core.errors import EigenmotionError, InputError
 from . import capture_keying
 
 
+def footage_path(settings):
+    """The footage to read: a Movie Clip's file (its folder for an image sequence) or the path."""
+    clip = settings.footage_clip
+    if clip is not None:
+        path = pathlib.Path(bpy.path.abspath(clip.filepath))
+        return str(path.parent if clip.source == "SEQUENCE" else path)
+    if not settings.footage_path:
+        raise InputError("Choose the footage (a video file, an image folder or a Movie Clip)")
+    return bpy.path.abspath(settings.footage_path)
+
+
 def _inputs(context):
     s = context.scene.eigenmotion
-    if not s.footage_path:
-        raise InputError("Choose the footage (a video file or an image folder) first")
+    video = footage_path(s)
     if not s.database_path:
         raise InputError("Choose the motion database first")
     if s.target is None:
@@ -22,7 +34,7 @@ def _inputs(context):
         if plate is None:
             raise InputError(f"{s.plate_path}: cannot read the background plate image")
     end = None if s.footage_end < 0 else s.footage_end
-    return {"video": bpy.path.abspath(s.footage_path),
+    return {"video": video,
             "database": bpy.path.abspath(s.database_path), "armature": s.target.name,
             "start": s.footage_start, "end": end, "plate": plate, "nla": s.use_nla}
 
@@ -45,6 +57,7 @@ class EIGENMOTION_OT_capture_footage(bpy.types.Operator):
         doc, segments, report = result
         s = context.scene.eigenmotion
         capture_keying.store_segments(s, segments, doc["fps"], doc["frame_count"])
+        capture_keying.store_previews(segments, doc["database"])
         s.capture_status = (f"{len(segments)} segments, {len(report['keyed'])} keyed onto "
                             f"{s.target.name} (bone map {report['bone_map']})")
         self.report({"INFO"}, f"Captured: {s.capture_status}")

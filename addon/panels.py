@@ -88,6 +88,7 @@ class EIGENMOTION_PT_capture(_EigenmotionPanel, bpy.types.Panel):
         layout = self.layout
         s = context.scene.eigenmotion
         layout.prop(s, "footage_path", text="")
+        layout.prop(s, "footage_clip")
         row = layout.row(align=True)
         row.prop(s, "footage_start")
         row.prop(s, "footage_end")
@@ -100,6 +101,11 @@ class EIGENMOTION_PT_capture(_EigenmotionPanel, bpy.types.Panel):
         if len(s.segments):
             layout.template_list("EIGENMOTION_UL_segments", "", s, "segments", s,
                                  "segment_index", rows=5)
+            image = bpy.data.images.get(f"EM_preview_{s.segment_index:02d}")
+            if image is not None:
+                box = layout.box()
+                box.label(text="Footage template | matched database template")
+                box.template_icon(icon_value=image.preview_ensure().icon_id, scale=8)
             layout.operator("eigenmotion.rekey_segments", icon="FILE_REFRESH")
 
 

@@ -95,6 +95,8 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
     # -- capture ------------------------------------------------------------
     footage_path: StringProperty(name="Footage", subtype="FILE_PATH", default="",
                                  description="Video file or image-sequence folder of one person")
+    footage_clip: PointerProperty(name="Movie Clip", type=bpy.types.MovieClip,
+                                  description="Use a Movie Clip of this file as the footage")
     footage_start: IntProperty(name="First Frame", default=0, min=0,
                                description="First footage frame to capture (0-based)")
     footage_end: IntProperty(name="Last Frame", default=-1, min=-1,

@@ -32,6 +32,8 @@ class WindowMatch:
     accepted: bool
     view: tuple | None
     candidates: tuple
+    entry_id: int = -1
+    thumbnail: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -46,6 +48,8 @@ class Segment:
     accepted: bool
     view: tuple | None
     candidates: tuple
+    entry_id: int = -1
+    thumbnail: np.ndarray | None = None
 
     def to_json(self):
         az, el = self.view if self.view is not None else (0.0, 0.0)
@@ -131,9 +135,10 @@ class CaptureAnalyzer:
             except InputError:  # nobody in view in this window
                 self.windows.append(WindowMatch(start, end, STILL, 0.0, True, None, ()))
         if templates:
-            for (start, stop), m in zip(spans, self.matcher.match_many(np.stack(templates))):
+            for (start, stop), t, m in zip(spans, templates, self.matcher.match_many(np.stack(templates))):
                 self.windows.append(WindowMatch(start, stop, m.motion, m.distance, m.accepted,
-                                                m.view, m.candidates[:5]))
+                                                m.view, m.candidates[:5], m.entry_id,
+                                                _thumbnail(t, self.template.size)))
 
     def segments(self):
         """Ordered, non-overlapping segments covering the frames fed so far."""
@@ -173,7 +178,8 @@ class CaptureAnalyzer:
         for a, b, ids in runs:
             w = min((self.windows[i] for i in set(ids)), key=lambda x: x.distance)
             segments.append(Segment(w.motion, a + self._first, b + self._first, w.distance,
-                                    self.matcher.threshold_, w.accepted, w.view, w.candidates))
+                                    self.matcher.threshold_, w.accepted, w.view, w.candidates,
+                                    w.entry_id, w.thumbnail))
         return segments
 
     def _merge_short(self, runs):
@@ -205,6 +211,36 @@ class CaptureAnalyzer:
                     merged.append(run)
             runs = merged
         return runs
+
+
+THUMB = 24  # side of the stored template thumbnails: 576 bytes a window
+
+
+def _thumbnail(vector, size):
+    """A small uint8 picture of a template, kept per window for the panel's preview."""
+    import cv2
+
+    img = vector.reshape(size, size)
+    img = cv2.resize(img, (THUMB, THUMB), interpolation=cv2.INTER_AREA)
+    top = float(img.max())
+    return (np.clip(img / top, 0, 1) * 255).astype(np.uint8) if top > 0 else img.astype(np.uint8)
+
+
+def preview(segment, database, size=96):
+    """Side-by-side uint8 image (size, 2 * size): the segment's footage template and the
+    matched database entry's template (reconstructed from the eigenspace)."""
+    import cv2
+
+    out = np.zeros((size, 2 * size), dtype=np.uint8)
+    if segment.thumbnail is not None:
+        out[:, :size] = cv2.resize(segment.thumbnail, (size, size), interpolation=cv2.INTER_NEAREST)
+    if segment.entry_id >= 0:
+        coords = database.coordinates()[segment.entry_id]
+        img = database.eigenspace.inverse_transform(coords).reshape(database.template.size, -1)
+        img = np.clip(img / max(float(img.max()), 1e-6), 0, 1)
+        out[:, size:] = cv2.resize((img * 255).astype(np.uint8), (size, size),
+                                   interpolation=cv2.INTER_AREA)
+    return out
 
 
 def segments_to_json(video, fps, frame_count, database_path, segments):

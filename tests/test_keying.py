@@ -154,6 +154,18 @@ def test_capture_operator_stores_segments_and_rekeys_overrides(blend, tmp_path):
     s.plate_path = str(video.with_suffix(".plate.png"))
     assert bpy.ops.eigenmotion.capture_footage() == {"FINISHED"}
     assert len(s.segments) >= 1 and "keyed onto" in s.capture_status
+    # A preview per segment: footage template left, matched database template right.
+    image = bpy.data.images["EM_preview_00"]
+    assert tuple(image.size) == (192, 96)
+    px = np.array(image.pixels[:]).reshape(96, 192, 4)[..., 0]
+    assert px[:, :96].max() > 0.5 and px[:, 96:].max() > 0.5
+    assert len([i for i in bpy.data.images if i.name.startswith("EM_preview_")]) == len(s.segments)
+    # The same footage as a Blender Movie Clip.
+    from eigenmotion.addon.capture_operators import footage_path
+
+    s.footage_path = ""
+    s.footage_clip = bpy.data.movieclips.load(str(video))
+    assert footage_path(s) == str(video)
     first = arm.animation_data.action
     assert first.name == "EM_capture"
     # Override every segment as a fall and key again: the pose at the end is lying.
