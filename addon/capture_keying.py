@@ -16,24 +16,23 @@ from ..core.timeline import bake_segments, warp_clip
 from . import keying
 
 
-def _check_armature(armature):
-    arm = bpy.data.objects.get(armature)
-    if arm is None or arm.type != "ARMATURE":
-        raise InputError(f"{armature!r} is not an armature object in this file")
-    return arm, detect_target_map(b.name for b in arm.data.bones)  # fail before the work
-
-
 def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None, nla=False,
-                 blend_frames=4):
+                 blend_frames=4, mapping=None):
     """Bake segments into one avatar motion, time-warp it to the scene and key it on ``arm``.
 
     With ``nla`` each keyed segment becomes its own action on an NLA strip
     (one track per segment, later ones above, each blending in over
     ``blend_frames`` and holding its last pose); otherwise one baked action.
 
+    ``mapping`` (avatar → character bone) overrides the detected preset.
+
     Returns the keying report (see :func:`capture_onto`).
     """
-    mapping_name = mapping_name or detect_target_map(b.name for b in arm.data.bones)
+    if mapping is not None:
+        mapping_name = "custom"
+    else:
+        mapping_name = mapping_name or detect_target_map(b.name for b in arm.data.bones)
+        mapping = TARGET_MAPS[mapping_name]
     deltas, root, keyed = bake_segments(segments, n_frames, first_frame=first_frame)
     if not keyed:
         raise InputError("no segment matched a library motion that can be keyed "
@@ -50,7 +49,6 @@ def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None,
                  if s.view is not None and s.motion in {k[0] for k in keyed}]
         if views:
             facing = keying.facing_for_camera(arm, scene.camera, max(views)[1][0])
-    mapping = TARGET_MAPS[mapping_name]
     action, _ = keying.key_motion_on(arm, deltas, root, mapping, frame_start=scene.frame_start,
                                      facing=facing)
     scene.frame_end = scene.frame_start + n_scene - 1
@@ -89,12 +87,22 @@ def _to_nla(arm, deltas, root, keyed, mapping, facing, frame_start, ratio, first
 
 
 def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None,
-                      nla=False):
+                      nla=False, mapping=None):
     """Step by step (yields (frames done, frame count)); returns (doc, segments, report).
 
     Closing the generator early cancels before anything is keyed.
     """
-    arm, mapping_name = _check_armature(armature)
+    arm = bpy.data.objects.get(armature)
+    if arm is None or arm.type != "ARMATURE":
+        raise InputError(f"{armature!r} is not an armature object in this file")
+    mapping_name = None
+    if mapping is None:  # fail before the work
+        mapping_name = detect_target_map(b.name for b in arm.data.bones)
+    else:
+        missing = sorted(set(mapping.values()) - {b.name for b in arm.data.bones})
+        if missing:
+            raise InputError(f"the bone map names bones {', '.join(missing)} that armature "
+                             f"{armature!r} does not have")
     steps = []
     gen = iter_capture_video(video, database, start=start, end=end, plate=plate,
                              threshold=threshold, progress=steps.append)
@@ -106,12 +114,12 @@ def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, 
             break
         yield steps[-1] if steps else (0, 0)
     report = key_segments(arm, segments, doc["fps"], doc["frame_count"] - start, start,
-                          mapping_name, nla=nla)
+                          mapping_name, nla=nla, mapping=mapping)
     return doc, segments, report
 
 
 def capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None,
-                 progress=None, nla=False):
+                 progress=None, nla=False, mapping=None):
     """Capture ``video`` and key the recognised motion onto the armature named ``armature``.
 
     Returns
@@ -121,7 +129,8 @@ def capture_onto(video, database, armature, start=0, end=None, plate=None, thres
         ``action``, ``bone_map``, ``frames`` (scene frame range) and
         ``keyed`` (the segments keyed with a library clip).
     """
-    steps = iter_capture_onto(video, database, armature, start, end, plate, threshold, nla)
+    steps = iter_capture_onto(video, database, armature, start, end, plate, threshold, nla,
+                              mapping)
     while True:
         try:
             step = next(steps)

@@ -6,6 +6,7 @@ import bpy
 
 from ..core.errors import EigenmotionError, InputError
 from . import capture_keying
+from .bone_map_operators import settings_map
 
 
 def footage_path(settings):
@@ -36,7 +37,8 @@ def _inputs(context):
     end = None if s.footage_end < 0 else s.footage_end
     return {"video": video,
             "database": bpy.path.abspath(s.database_path), "armature": s.target.name,
-            "start": s.footage_start, "end": end, "plate": plate, "nla": s.use_nla}
+            "start": s.footage_start, "end": end, "plate": plate, "nla": s.use_nla,
+            "mapping": settings_map(s)}
 
 
 class EIGENMOTION_OT_capture_footage(bpy.types.Operator):
@@ -138,7 +140,8 @@ class EIGENMOTION_OT_rekey_segments(bpy.types.Operator):
             segments = capture_keying.segments_from_settings(s)
             report = capture_keying.key_segments(s.target, segments, s.footage_fps,
                                                  s.footage_frames - s.footage_start,
-                                                 s.footage_start, nla=s.use_nla)
+                                                 s.footage_start, nla=s.use_nla,
+                                                 mapping=settings_map(s))
         except EigenmotionError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}

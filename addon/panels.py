@@ -109,5 +109,41 @@ class EIGENMOTION_PT_capture(_EigenmotionPanel, bpy.types.Panel):
             layout.operator("eigenmotion.rekey_segments", icon="FILE_REFRESH")
 
 
+class EIGENMOTION_UL_bone_map(bpy.types.UIList):
+    """Avatar bone → character bone."""
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        row = layout.row(align=True)
+        row.label(text=item.avatar)
+        target = context.scene.eigenmotion.target
+        if target is not None:
+            row.prop_search(item, "target", target.data, "bones", text="")
+        else:
+            row.prop(item, "target", text="")
+
+
+class EIGENMOTION_PT_bone_map(_EigenmotionPanel, bpy.types.Panel):
+    bl_idname = "EIGENMOTION_PT_bone_map"
+    bl_label = "Bone Map"
+    bl_parent_id = "EIGENMOTION_PT_capture"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        s = context.scene.eigenmotion
+        row = layout.row(align=True)
+        row.prop(s, "bone_map_preset", text="")
+        row.operator("eigenmotion.fill_bone_map", text="Fill")
+        layout.template_list("EIGENMOTION_UL_bone_map", "", s, "bone_map", s, "bone_map_index",
+                             rows=6)
+        layout.prop(s, "bone_map_path", text="")
+        row = layout.row(align=True)
+        row.operator("eigenmotion.load_bone_map", icon="IMPORT")
+        row.operator("eigenmotion.save_bone_map", icon="EXPORT")
+        if not len(s.bone_map):
+            layout.label(text="Empty: the preset that fits the character is used", icon="INFO")
+
+
 CLASSES = (EIGENMOTION_PT_main, EIGENMOTION_PT_database, EIGENMOTION_PT_build,
-           EIGENMOTION_UL_segments, EIGENMOTION_PT_capture)
+           EIGENMOTION_UL_segments, EIGENMOTION_PT_capture, EIGENMOTION_UL_bone_map,
+           EIGENMOTION_PT_bone_map)

@@ -39,6 +39,20 @@ class EIGENMOTION_PG_segment(bpy.types.PropertyGroup):
     elevation: FloatProperty(name="Elevation", description="Matched ring camera elevation (deg)")
 
 
+class EIGENMOTION_PG_bone_pair(bpy.types.PropertyGroup):
+    """One row of the bone map: which character bone plays an avatar bone."""
+
+    avatar: StringProperty(name="Avatar Bone", description="Bone of the Eigenmotion avatar")
+    target: StringProperty(name="Character Bone", description="Bone of your character")
+
+
+def _preset_items(_self, _context):
+    from ..core.rig_transfer import TARGET_MAPS
+
+    return [("AUTO", "Auto-detect", "Pick the preset that fits the bone names")] + [
+        (k, k.replace("_", " ").title(), f"The {k} naming convention") for k in TARGET_MAPS]
+
+
 class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
     """Per-scene Eigenmotion settings and the last database inspection."""
 
@@ -111,6 +125,12 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
     footage_fps: FloatProperty(name="Footage fps", default=0.0)
     footage_frames: IntProperty(name="Footage frames", default=0)
     segments: CollectionProperty(type=EIGENMOTION_PG_segment)
+    bone_map: CollectionProperty(type=EIGENMOTION_PG_bone_pair)
+    bone_map_index: IntProperty(name="Bone", default=0)
+    bone_map_preset: EnumProperty(name="Preset", items=_preset_items,
+                                  description="Bone-map preset to fill the table from")
+    bone_map_path: StringProperty(name="Bone Map File", subtype="FILE_PATH", default="",
+                                  description="JSON file to save the bone map to or load it from")
     segment_index: IntProperty(name="Segment", default=0)
     capture_status: StringProperty(name="Capture Status", default="")
 
@@ -124,4 +144,4 @@ def detach():
     del bpy.types.Scene.eigenmotion
 
 
-CLASSES = (EIGENMOTION_PG_segment, EIGENMOTION_PG_settings)
+CLASSES = (EIGENMOTION_PG_segment, EIGENMOTION_PG_bone_pair, EIGENMOTION_PG_settings)

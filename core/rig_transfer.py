@@ -18,7 +18,8 @@ from . import rig
 from .errors import InputError
 from .retarget import _rotation_between, _unit
 
-__all__ = ["TARGET_MAPS", "TargetSkeleton", "detect_target_map", "transfer"]
+__all__ = ["TARGET_MAPS", "TargetSkeleton", "detect_target_map", "transfer", "save_bone_map",
+           "load_bone_map"]
 
 _SPINE = ("Hips", "Spine", "Chest", "UpperChest", "Neck", "Head")
 _LIMBS = ("Shoulder", "UpperArm", "LowerArm", "Hand", "UpperLeg", "LowerLeg", "Foot", "Toes")
@@ -218,3 +219,51 @@ def _target_joints(target, rot, hips_offset, hips):
         if i == hips:
             out[:, i] += hips_offset
     return out
+
+
+BONE_MAP_FORMAT = "eigenmotion-bone-map"
+
+
+def save_bone_map(path, mapping):
+    """Write a bone map (avatar bone → target bone) as JSON."""
+    import json
+    import pathlib
+
+    mapping = _checked_map(mapping, str(path))
+    path = pathlib.Path(path)
+    if not path.parent.is_dir():
+        raise InputError(f"cannot write {str(path)!r}: folder {str(path.parent)!r} does not exist")
+    path.write_text(json.dumps({"format": BONE_MAP_FORMAT, "version": 1, "map": mapping},
+                               indent=1, sort_keys=True))
+    return path
+
+
+def load_bone_map(path):
+    """Read a bone map written by :func:`save_bone_map`; clear errors for bad files."""
+    import json
+    import pathlib
+
+    path = pathlib.Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such bone map file") from None
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a JSON bone map ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != BONE_MAP_FORMAT:
+        raise InputError(f"{path}: not an Eigenmotion bone map (format {doc.get('format')!r})"
+                         if isinstance(doc, dict) else f"{path}: not an Eigenmotion bone map")
+    return _checked_map(doc.get("map"), str(path))
+
+
+def _checked_map(mapping, where):
+    if not isinstance(mapping, dict) or not mapping:
+        raise InputError(f"{where}: a bone map must map avatar bones to target bone names")
+    unknown = sorted(k for k in mapping if k not in rig.BONE_NAMES)
+    if unknown:
+        raise InputError(f"{where}: unknown avatar bones {', '.join(unknown)}; the avatar has "
+                         f"{', '.join(rig.BONE_NAMES)}")
+    bad = sorted(k for k, v in mapping.items() if not isinstance(v, str) or not v)
+    if bad:
+        raise InputError(f"{where}: empty target bone for {', '.join(bad)}")
+    return {k: mapping[k] for k in rig.BONE_NAMES if k in mapping}

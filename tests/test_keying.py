@@ -225,3 +225,51 @@ def test_segments_as_nla_strips(blend, tmp_path):
     assert report["keyed"] == [("walk", 0, 49), ("fall", 60, 129)]
     bpy.context.scene.frame_set(130)
     assert (arm.matrix_world @ arm.pose.bones["Hips"].head).z < 0.5  # lying after the fall
+
+
+def test_bone_map_presets_round_trip_and_drive_keying(blend, tmp_path):
+    from eigenmotion.core.rig_transfer import TARGET_MAPS, load_bone_map, save_bone_map
+
+    bpy = blend
+    arm, _ = import_rig(bpy, RIGS["quaternius"][0])
+    s = bpy.context.scene.eigenmotion
+    s.target = arm
+    assert bpy.ops.eigenmotion.fill_bone_map() == {"FINISHED"}
+    assert {p.avatar: p.target for p in s.bone_map} == TARGET_MAPS["unity_quaternius"]
+    s.bone_map_path = str(tmp_path / "quaternius.json")
+    assert bpy.ops.eigenmotion.save_bone_map() == {"FINISHED"}
+    assert load_bone_map(s.bone_map_path) == TARGET_MAPS["unity_quaternius"]
+    s.bone_map.clear()
+    assert bpy.ops.eigenmotion.load_bone_map() == {"FINISHED"} and len(s.bone_map) == 20
+    # A custom map that leaves the shoulders and hands out: only mapped bones are keyed.
+    from eigenmotion.addon.capture_keying import key_segments
+    from eigenmotion.core.capture import Segment
+
+    partial = {k: v for k, v in TARGET_MAPS["unity_quaternius"].items()
+               if not k.startswith(("Shoulder", "Hand"))}
+    report = key_segments(arm, [Segment("walk", 0, 36, 0.3, 1.0, True, (0.0, 0.0), ())], 30.0, 37,
+                          mapping=partial)
+    assert report["bone_map"] == "custom"
+    paths = {fc.data_path for fc in _fcurves(arm.animation_data)}
+    assert 'pose.bones["UpperLeg.L"].rotation_quaternion' in paths
+    assert 'pose.bones["Shoulder.L"].rotation_quaternion' not in paths
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "eigenmotion-bone-map", "map": {"Tail": "x"}}')
+    with pytest.raises(InputError, match="unknown avatar bones Tail"):
+        load_bone_map(bad)
+    bad.write_text("not json")
+    with pytest.raises(InputError, match="not a JSON bone map"):
+        load_bone_map(bad)
+    with pytest.raises(InputError, match="no such bone map file"):
+        load_bone_map(tmp_path / "missing.json")
+    with pytest.raises(InputError, match="empty target bone for Hips"):
+        save_bone_map(tmp_path / "x.json", {"Hips": ""})
+
+
+def _fcurves(animation_data):
+    action = animation_data.action
+    if hasattr(action, "layers") and action.layers:
+        from bpy_extras import anim_utils
+
+        return anim_utils.action_get_channelbag_for_slot(action, animation_data.action_slot).fcurves
+    return action.fcurves
