@@ -7,6 +7,7 @@ import bpy
 from ..core.errors import EigenmotionError, InputError
 from . import capture_keying
 from .bone_map_operators import settings_map
+from .modal import StepsOperatorMixin
 
 
 def footage_path(settings):
@@ -41,21 +42,25 @@ def _inputs(context):
             "mapping": settings_map(s)}
 
 
-class EIGENMOTION_OT_capture_footage(bpy.types.Operator):
+class EIGENMOTION_OT_capture_footage(StepsOperatorMixin, bpy.types.Operator):
     """Find the database's motions in the footage and key them onto the character"""
 
     bl_idname = "eigenmotion.capture_footage"
     bl_label = "Capture Footage"
-    bl_options = {"REGISTER", "UNDO"}
+    cancelled_message = "cancelled; nothing was keyed"
 
-    _steps = None
-    _timer = None
+    def steps(self, context):
+        return capture_keying.iter_capture_onto(**_inputs(context))
 
-    @classmethod
-    def poll(cls, context):
-        return context.scene is not None and hasattr(context.scene, "eigenmotion")
+    def progress(self, context, step):
+        done, total = step
+        self.set_status(context, f"frame {done}/{total} (Esc cancels)")
+        return done / total if total else 0.0
 
-    def _finish(self, context, result):
+    def set_status(self, context, text):
+        context.scene.eigenmotion.capture_status = text
+
+    def finish(self, context, result):
         doc, segments, report = result
         s = context.scene.eigenmotion
         capture_keying.store_segments(s, segments, doc["fps"], doc["frame_count"])
@@ -63,61 +68,6 @@ class EIGENMOTION_OT_capture_footage(bpy.types.Operator):
         s.capture_status = (f"{len(segments)} segments, {len(report['keyed'])} keyed onto "
                             f"{s.target.name} (bone map {report['bone_map']})")
         self.report({"INFO"}, f"Captured: {s.capture_status}")
-
-    def execute(self, context):
-        # Background mode has no event loop: capture synchronously.
-        try:
-            result = capture_keying.capture_onto(**_inputs(context))
-        except EigenmotionError as exc:
-            context.scene.eigenmotion.capture_status = str(exc)
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        self._finish(context, result)
-        return {"FINISHED"}
-
-    def invoke(self, context, event):
-        if bpy.app.background:
-            return self.execute(context)
-        try:
-            self._steps = capture_keying.iter_capture_onto(**_inputs(context))
-        except EigenmotionError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        wm = context.window_manager
-        wm.progress_begin(0, 1)
-        self._timer = wm.event_timer_add(0.01, window=context.window)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
-
-    def _stop(self, context):
-        context.window_manager.event_timer_remove(self._timer)
-        context.window_manager.progress_end()
-
-    def modal(self, context, event):
-        s = context.scene.eigenmotion
-        if event.type == "ESC":
-            self._steps.close()  # nothing has been keyed yet
-            self._stop(context)
-            s.capture_status = "cancelled; nothing was keyed"
-            self.report({"WARNING"}, "Capture cancelled; nothing was keyed")
-            return {"CANCELLED"}
-        if event.type != "TIMER":
-            return {"PASS_THROUGH"}
-        try:
-            done, total = next(self._steps)
-        except StopIteration as result:
-            self._stop(context)
-            self._finish(context, result.value)
-            return {"FINISHED"}
-        except EigenmotionError as exc:
-            self._stop(context)
-            s.capture_status = str(exc)
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        if total:
-            context.window_manager.progress_update(done / total)
-        s.capture_status = f"frame {done}/{total} (Esc cancels)"
-        return {"RUNNING_MODAL"}
 
 
 class EIGENMOTION_OT_rekey_segments(bpy.types.Operator):

@@ -62,3 +62,34 @@ def saved_synthetic_db(tmp_path_factory, synthetic_db_inputs):
     mt, X, entries = synthetic_db_inputs
     db = build_database(X, entries, template=mt)
     return db.save(tmp_path_factory.mktemp("db") / "synthetic.sqlite")
+
+
+CAPTURE_MOTIONS = ("pick_up", "walk", "fall", "sit_down", "wave_one_hand")
+
+
+@pytest.fixture
+def render_footage(registered):
+    """Render avatar footage: ``render_footage(motion, path, azimuth, elevation) -> (n, first)``.
+
+    Heavy body, textured room, sensor noise; the clean plate is written as
+    ``<path>.plate.png`` (see ``addon/synthetic_footage.py``).
+    """
+    from eigenmotion.addon.synthetic_footage import render_avatar_footage
+
+    def render(motion, path, azimuth=22.5, elevation=15.0):
+        n, (first, _) = render_avatar_footage(motion, path, azimuth, elevation)
+        return n, first
+    return render
+
+
+@pytest.fixture(scope="module")
+def capture_db(registered, tmp_path_factory):
+    """A small database of CAPTURE_MOTIONS (8 azimuths x 2 elevations)."""
+    from eigenmotion import cli
+
+    path = tmp_path_factory.mktemp("capture") / "small.sqlite"
+    assert cli.main(["build", "--out", str(path), "--actions", ",".join(CAPTURE_MOTIONS),
+                     "--azimuths", "8", "--elevations", "0,30", "--resolution", "128",
+                     "--quiet"]) == 0
+    registered.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    return path

@@ -5,37 +5,19 @@ import json
 import cv2
 import numpy as np
 import pytest
+from conftest import CAPTURE_MOTIONS as MOTIONS  # the motions of the capture_db fixture
 
 from eigenmotion import cli
 from eigenmotion.core import DatabaseError, InputError
 from eigenmotion.core.capture_service import capture_video
 
-MOTIONS = ("pick_up", "walk", "fall", "sit_down", "wave_one_hand")
 
-
-@pytest.fixture(scope="module")
-def small_db(registered, tmp_path_factory):
-    path = tmp_path_factory.mktemp("capture") / "small.sqlite"
-    assert cli.main(["build", "--out", str(path), "--actions", ",".join(MOTIONS), "--azimuths", "8",
-                     "--elevations", "0,30", "--resolution", "128", "--quiet"]) == 0
-    registered.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
-    return path
-
-
-def render_footage(bpy, motion, path, azimuth=22.5, elevation=15.0):
-    """Heavy-bodied avatar footage over a textured room with noise (see synthetic_footage)."""
-    from eigenmotion.addon.synthetic_footage import render_avatar_footage
-
-    n, (first, last) = render_avatar_footage(motion, path, azimuth, elevation)
-    return n, first
-
-
-def test_pick_up_footage_is_captured_as_pick_up(blend, small_db, tmp_path):
+def test_pick_up_footage_is_captured_as_pick_up(blend, capture_db, render_footage, tmp_path):
     video = tmp_path / "pick_up.avi"
-    n, still = render_footage(blend, "pick_up", video)
+    n, still = render_footage("pick_up", video)
     out = tmp_path / "pick_up.json"
     # The person stands still for a third of the clip, so give the clean background plate.
-    assert cli.main(["capture", str(video), "--db", str(small_db), "--json", str(out), "--quiet",
+    assert cli.main(["capture", str(video), "--db", str(capture_db), "--json", str(out), "--quiet",
                      "--plate", str(video.with_suffix(".plate.png"))]) == 0
     doc = json.loads(out.read_text())
     assert set(doc) == {"video", "fps", "frame_count", "database", "segments"}
@@ -58,7 +40,7 @@ def test_pick_up_footage_is_captured_as_pick_up(blend, small_db, tmp_path):
     assert max(covered, key=covered.get) == "pick_up", covered
 
 
-def test_nobody_in_view_and_bad_files(blend, small_db, tmp_path):
+def test_nobody_in_view_and_bad_files(blend, capture_db, tmp_path):
     empty_room = tmp_path / "empty.avi"
     writer = cv2.VideoWriter(str(empty_room), cv2.VideoWriter_fourcc(*"MJPG"), 25.0, (160, 120))
     rng = np.random.default_rng(1)
@@ -67,25 +49,25 @@ def test_nobody_in_view_and_bad_files(blend, small_db, tmp_path):
         writer.write(room)
     writer.release()
     with pytest.raises(InputError, match="nobody in view"):
-        capture_video(str(empty_room), str(small_db))
+        capture_video(str(empty_room), str(capture_db))
     with pytest.raises(InputError, match="no such video file or image folder"):
-        capture_video(str(tmp_path / "missing.mp4"), str(small_db))
+        capture_video(str(tmp_path / "missing.mp4"), str(capture_db))
     junk = tmp_path / "junk.mp4"
     junk.write_bytes(b"\x00" * 1000)
     with pytest.raises(InputError, match="cannot open this video|no decodable frames"):
-        capture_video(str(junk), str(small_db))
+        capture_video(str(junk), str(capture_db))
     with pytest.raises(DatabaseError, match="no such motion database file"):
         capture_video(str(empty_room), str(tmp_path / "nodb.sqlite"))
     with pytest.raises(DatabaseError, match="not an SQLite file"):
         capture_video(str(empty_room), str(junk))
     (tmp_path / "frames").mkdir()
     with pytest.raises(InputError, match="folder holds no images"):
-        capture_video(str(tmp_path / "frames"), str(small_db))
+        capture_video(str(tmp_path / "frames"), str(capture_db))
 
 
-def test_image_sequence_folder(blend, small_db, tmp_path):
+def test_image_sequence_folder(blend, capture_db, render_footage, tmp_path):
     video = tmp_path / "walk.avi"
-    render_footage(blend, "walk", video, azimuth=67.5)
+    render_footage("walk", video, azimuth=67.5)
     folder = tmp_path / "walk_frames"
     folder.mkdir()
     cap = cv2.VideoCapture(str(video))
@@ -97,5 +79,5 @@ def test_image_sequence_folder(blend, small_db, tmp_path):
         cv2.imwrite(str(folder / f"frame_{i:04d}.png"), frame)
         i += 1
     plate = cv2.imread(str(video.with_suffix(".plate.png")))
-    doc, segments, _ = capture_video(str(folder), str(small_db), plate=plate)
+    doc, segments, _ = capture_video(str(folder), str(capture_db), plate=plate)
     assert doc["frame_count"] == i and segments[-1].end_frame == i - 1

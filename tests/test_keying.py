@@ -87,20 +87,11 @@ def test_unmappable_armature_is_refused(blend):
     assert not [a for a in bpy.data.actions if a.name.startswith("EM_")]
 
 
-def test_capture_keys_the_recognised_motion(blend, tmp_path):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "capture_helpers", pathlib.Path(__file__).with_name("test_capture.py"))
-    helpers = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(helpers)
+def test_capture_keys_the_recognised_motion(blend, capture_db, render_footage, tmp_path):
     bpy = blend
-    db = tmp_path / "db.sqlite"
-    assert cli.main(["build", "--out", str(db), "--actions", ",".join(helpers.MOTIONS),
-                     "--azimuths", "8", "--elevations", "0,30", "--resolution", "128",
-                     "--quiet"]) == 0
+    db = capture_db
     video = tmp_path / "pick_up.avi"
-    n, _ = helpers.render_footage(bpy, "pick_up", video)
+    n, _ = render_footage("pick_up", video)
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
     name = arm.name
     rig_file = tmp_path / "rig.blend"
@@ -133,19 +124,12 @@ def test_capture_keys_the_recognised_motion(blend, tmp_path):
         capture_onto(str(video), str(db), "NoSuchRig")
 
 
-def test_capture_operator_stores_segments_and_rekeys_overrides(blend, tmp_path):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "capture_helpers", pathlib.Path(__file__).with_name("test_capture.py"))
-    helpers = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(helpers)
+def test_capture_operator_stores_segments_and_rekeys_overrides(blend, capture_db, render_footage,
+                                                               tmp_path):
     bpy = blend
-    db = tmp_path / "db.sqlite"
-    assert cli.main(["build", "--out", str(db), "--actions", "walk,pick_up,fall", "--azimuths", "8",
-                     "--elevations", "0,30", "--resolution", "128", "--quiet"]) == 0
+    db = capture_db
     video = tmp_path / "walk.avi"
-    helpers.render_footage(bpy, "walk", video, azimuth=67.5)
+    render_footage("walk", video, azimuth=67.5)
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
     s = bpy.context.scene.eigenmotion
     with pytest.raises(RuntimeError, match="Choose the footage"):
