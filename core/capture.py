@@ -10,7 +10,7 @@ longest window, so memory does not grow with the video.
 """
 
 from collections import deque
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -247,8 +247,3 @@ def segments_to_json(video, fps, frame_count, database_path, segments):
     """The capture JSON document (see the README for the contract)."""
     return {"video": str(video), "fps": float(fps), "frame_count": int(frame_count),
             "database": str(database_path), "segments": [s.to_json() for s in segments]}
-
-
-def relabel(segment, motion):
-    """A copy of ``segment`` overridden to ``motion`` by the user."""
-    return replace(segment, motion=motion, accepted=True)

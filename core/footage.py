@@ -20,8 +20,8 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["FootageInfo", "open_footage", "iter_frames", "median_plate", "RunningPlate",
-           "SilhouetteExtractor", "silhouettes"]
+__all__ = ["FootageInfo", "open_footage", "iter_frames", "RunningPlate", "SilhouetteExtractor",
+           "silhouettes"]
 
 _IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".exr", ".webp"}
 
@@ -120,25 +120,6 @@ def _work(frame, width):
     if w == width:
         return frame
     return cv2.resize(frame, (width, int(round(h * width / w))), interpolation=cv2.INTER_AREA)
-
-
-def median_plate(path, width=160, samples=60, start=0, end=None):
-    """Background plate: the per-pixel median of frames sampled evenly over the clip.
-
-    A person who moves about is in few of the samples and drops out of the
-    median. Memory is bounded by ``samples``.
-
-    Returns
-    -------
-    ndarray of uint8, shape (h, width, 3)
-    """
-    info = open_footage(path)
-    last = info.frame_count - 1 if end is None else end
-    every = max(1, (last - start + 1) // samples) if info.frame_count else 1
-    frames = [_work(f, width) for _, f in iter_frames(path, start, end, every)]
-    if not frames:
-        raise InputError(f"{path}: no frames to estimate the background from")
-    return np.median(np.stack(frames), axis=0).astype(np.uint8)
 
 
 class RunningPlate:
