@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic lint clean assets docs
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic lint clean assets docs extension
 
 setup: $(STAMP)
 
@@ -50,6 +50,10 @@ assets: setup
 
 docs: setup
 	$(PY) -m tools.contact_sheet
+
+# One zip per platform in build/extension/dist, OpenCV wheels inside (downloads them).
+extension: setup
+	$(PY) -m tools.make_extension
 
 lint: setup
 	$(PY) -m ruff check .

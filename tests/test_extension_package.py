@@ -50,3 +50,20 @@ def test_build_and_validate_zip(tmp_path):
         top = name.split("/")[0]
         assert top not in {"tests", "bench", "tools", "docs", ".ci", ".venv", "build", ".git"}, name
         assert not name.endswith(".pyc") and name not in {"Makefile", "eigenmotion"}, name
+
+
+def test_manifest_lists_wheels_and_platforms():
+    from tools.make_extension import PLATFORMS, manifest_with_wheels
+
+    text = (REPO / "blender_manifest.toml").read_text()
+    wheels = ["opencv_python_headless-4.11.0.86-cp37-abi3-win_amd64.whl",
+              "opencv_python_headless-4.11.0.86-cp37-abi3-manylinux_2_17_x86_64.whl"]
+    out = tomllib.loads(manifest_with_wheels(text, wheels, ["windows-x64", "linux-x64"]))
+    assert out["wheels"] == [f"./wheels/{w}" for w in wheels]
+    assert out["platforms"] == ["windows-x64", "linux-x64"]
+    assert out["permissions"] == tomllib.loads(text)["permissions"]
+    # Written twice, the lists are replaced, not repeated.
+    again = manifest_with_wheels(manifest_with_wheels(text, wheels, ["linux-x64"]), wheels[1:],
+                                 ["linux-x64"])
+    assert tomllib.loads(again)["wheels"] == [f"./wheels/{wheels[1]}"]
+    assert set(PLATFORMS) == {"windows-x64", "linux-x64", "macos-arm64", "macos-x64"}
