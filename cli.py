@@ -94,11 +94,15 @@ def _cmd_capture(args):
                                             end=args.end, plate=plate, threshold=args.threshold,
                                             nla=args.nla)
         seconds = time.perf_counter() - t0
+        if args.bvh:
+            from .addon.bvh_export import export_bvh
+
+            export_bvh(args.armature, args.bvh)
         if args.blend:
             bpy.ops.wm.save_as_mainfile(filepath=args.blend)
     else:
-        if args.blend:
-            raise InputError("--blend saves the keyed result: give --armature too")
+        if args.blend or args.bvh:
+            raise InputError("--blend and --bvh save the keyed result: give --armature too")
         doc, segments, seconds = capture_video(args.video, args.db, start=args.start,
                                                end=args.end, plate=plate,
                                                threshold=args.threshold)
@@ -113,7 +117,8 @@ def _cmd_capture(args):
         print(f"keyed {len(keyed['keyed'])} segments onto {args.armature!r} as action "
               f"{keyed['action']!r} (bone map {keyed['bone_map']}), frames "
               f"{keyed['frames'][0]}-{keyed['frames'][1]}" +
-              (f"; saved {args.blend}" if args.blend else ""))
+              (f"; saved {args.blend}" if args.blend else "") +
+              (f"; exported {args.bvh}" if args.bvh else ""))
     duration = doc["frame_count"] / doc["fps"]
     print(f"{doc['frame_count']} frames ({duration:.1f} s) in {seconds:.1f} s "
           f"({duration / seconds:.1f}x real time), {len(segments)} segments"
@@ -187,6 +192,7 @@ def build_parser():
     c.add_argument("--open", default="", help="./eigenmotion only: open this .blend first "
                    "(inside Blender the open file is used)")
     c.add_argument("--blend", default="", help="save the file with the keyed armature here")
+    c.add_argument("--bvh", default="", help="also export the keyed animation as this BVH file")
     c.add_argument("--nla", action="store_true",
                    help="one NLA strip per segment (blending in) instead of one baked action")
     c.add_argument("--quiet", action="store_true", help="no segment lines")

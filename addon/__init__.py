@@ -7,10 +7,19 @@ registers nothing; :func:`register` does.
 
 import bpy
 
-from . import bone_map_operators, capture_operators, cli_command, modal, operators, panels, properties
+from . import (
+    bone_map_operators,
+    bvh_export,
+    capture_operators,
+    cli_command,
+    modal,
+    operators,
+    panels,
+    properties,
+)
 
-_MODULES = (properties, modal, operators, capture_operators, bone_map_operators, panels,
-            cli_command)
+_MODULES = (properties, modal, operators, capture_operators, bone_map_operators, bvh_export,
+            panels, cli_command)
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(
     tuple(cls for module in _MODULES for cls in module.CLASSES))
 

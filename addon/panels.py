@@ -106,7 +106,9 @@ class EIGENMOTION_PT_capture(_EigenmotionPanel, bpy.types.Panel):
                 box = layout.box()
                 box.label(text="Footage template | matched database template")
                 box.template_icon(icon_value=image.preview_ensure().icon_id, scale=8)
-            layout.operator("eigenmotion.rekey_segments", icon="FILE_REFRESH")
+            row = layout.row(align=True)
+            row.operator("eigenmotion.rekey_segments", icon="FILE_REFRESH")
+            row.operator("eigenmotion.export_bvh", icon="EXPORT")
 
 
 class EIGENMOTION_UL_bone_map(bpy.types.UIList):

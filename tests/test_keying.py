@@ -97,9 +97,13 @@ def test_capture_keys_the_recognised_motion(blend, capture_db, render_footage, t
     rig_file = tmp_path / "rig.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(rig_file))
     out = tmp_path / "keyed.blend"
+    bvh = tmp_path / "keyed.bvh"
     assert cli.main(["capture", str(video), "--db", str(db), "--open", str(rig_file),
-                     "--armature", name, "--blend", str(out),
+                     "--armature", name, "--blend", str(out), "--bvh", str(bvh),
                      "--plate", str(video.with_suffix(".plate.png")), "--quiet"]) == 0
+    text = bvh.read_text()
+    assert text.startswith("HIERARCHY") and "ROOT" in text and "MOTION" in text
+    frames = int(text.split("Frames:")[1].split()[0])
     bpy.ops.wm.open_mainfile(filepath=str(out))
     arm = bpy.data.objects[name]
     action = arm.animation_data.action
@@ -107,7 +111,7 @@ def test_capture_keys_the_recognised_motion(blend, capture_db, render_footage, t
     scene = bpy.context.scene
     # Time-warped from the video's 30 fps onto the scene's frame rate.
     expected = round(n * scene.render.fps / scene.render.fps_base / 30.0)
-    assert scene.frame_end - scene.frame_start + 1 == expected
+    assert scene.frame_end - scene.frame_start + 1 == expected == frames
     assert action.frame_range[1] - action.frame_range[0] + 1 == expected
     import cv2
 
@@ -257,3 +261,19 @@ def _fcurves(animation_data):
 
         return anim_utils.action_get_channelbag_for_slot(action, animation_data.action_slot).fcurves
     return action.fcurves
+
+
+def test_bvh_export_bad_input(blend, tmp_path):
+    from eigenmotion.addon.bvh_export import export_bvh
+    from eigenmotion.addon.keying import key_motion_on
+
+    arm, _ = import_rig(blend, RIGS["quaternius"][0])
+    with pytest.raises(InputError, match="has no animation to export"):
+        export_bvh(arm, tmp_path / "a.bvh")
+    key_motion_on(arm, build_clip("walk").deltas, build_clip("walk").root)
+    with pytest.raises(InputError, match="does not exist"):
+        export_bvh(arm, tmp_path / "missing" / "a.bvh")
+    with pytest.raises(InputError, match="is not an armature object"):
+        export_bvh("Nope", tmp_path / "a.bvh")
+    out = export_bvh(arm, tmp_path / "walk.bvh", 1, 37)
+    assert "Frames: 37" in out.read_text()
