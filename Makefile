@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic lint clean assets docs extension
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
 
 setup: $(STAMP)
 
@@ -17,6 +17,25 @@ $(STAMP): requirements.txt
 
 test: setup
 	$(PY) -m pytest
+
+# One code path for Blender 4.2 LTS, 4.5 LTS and 5.0: register, build a small database,
+# capture, key onto other rigs, install the zip, in each older Blender's own venv.
+SMOKE := tests/test_addon.py tests/test_keying.py tests/test_extension_install.py \
+	tests/test_database_build.py::test_operator_and_cli_build_identical_databases \
+	tests/test_capture.py::test_pick_up_footage_is_captured_as_pick_up
+
+.venv-%/.installed: requirements-%.txt
+	test -x .venv-$*/bin/python || $(PYTHON) -m venv .venv-$*
+	.venv-$*/bin/python -m pip install --quiet --disable-pip-version-check -r requirements-$*.txt
+	touch $@
+
+smoke-4.2: .venv-4.2/.installed
+	.venv-4.2/bin/python -m pytest $(SMOKE)
+
+smoke-4.5: .venv-4.5/.installed
+	.venv-4.5/bin/python -m pytest $(SMOKE)
+
+smoke-versions: smoke-4.2 smoke-4.5
 
 # The core pipeline on generated data, then the main job so far: the default
 # motion database filmed from the bundled avatar.
@@ -59,4 +78,4 @@ lint: setup
 	$(PY) -m ruff check .
 
 clean:
-	rm -rf $(VENV) build .pytest_cache
+	rm -rf $(VENV) .venv-4.2 .venv-4.5 build .pytest_cache

@@ -107,15 +107,28 @@ def build_body(coll, arm):
 def _fcurve_maker(action, obj):
     """(slot, new_fcurve(path, index, group)) for ``obj`` in ``action``.
 
-    Blender 4.4+ keeps F-curves in a channelbag per slot (5.0 removed
-    ``Action.fcurves``); 4.2 has them on the action itself.
+    Blender 4.4+ keeps F-curves in a channelbag per slot of a layered action
+    (5.0 removed ``Action.fcurves``); 4.2 has them on the action itself.
     """
     if hasattr(action, "slots"):
         from bpy_extras import anim_utils
 
         slot = action.slots.new(id_type="OBJECT", name=obj.name)
-        bag = anim_utils.action_ensure_channelbag_for_slot(action, slot)
-        return slot, lambda path, index, group: bag.fcurves.new(path, index=index, group_name=group)
+        if hasattr(anim_utils, "action_ensure_channelbag_for_slot"):   # 5.0
+            bag = anim_utils.action_ensure_channelbag_for_slot(action, slot)
+        else:                                                          # 4.4, 4.5
+            layer = action.layers[0] if action.layers else action.layers.new("Layer")
+            strip = layer.strips[0] if layer.strips else layer.strips.new(type="KEYFRAME")
+            bag = strip.channelbag(slot, ensure=True)
+
+        def new_fcurve(path, index, group):
+            try:
+                return bag.fcurves.new(path, index=index, group_name=group)
+            except TypeError:  # 4.4/4.5 take no group here: attach it afterwards
+                fc = bag.fcurves.new(path, index=index)
+                fc.group = bag.groups.get(group) or bag.groups.new(group)
+                return fc
+        return slot, new_fcurve
     return None, lambda path, index, group: action.fcurves.new(path, index=index, action_group=group)
 
 
@@ -240,24 +253,39 @@ def motion_silhouettes(arm, body_obj, action, azimuths=(0.0, 90.0), shape=(160, 
     return out
 
 
-def build_avatar(motion_ids=MOTION_IDS):
+def build_avatar(motion_ids=MOTION_IDS, collection=COLLECTION_NAME, configure_scene=True):
     """Avatar, body and every library action in the current file.
+
+    ``configure_scene`` sets the scene to 30 fps and the first action's range
+    (as the shipped .blend has it); a database build passes False.
 
     Returns
     -------
     (armature object, body object, dict of motion id → action)
     """
     scene = bpy.context.scene
-    scene.render.fps, scene.render.fps_base = 30, 1.0
-    coll = _collection(COLLECTION_NAME)
+    if configure_scene:
+        scene.render.fps, scene.render.fps_base = 30, 1.0
+    coll = _collection(collection)
     arm = build_armature(coll)
     body_obj = build_body(coll, arm)
     actions = {}
     for motion_id in motion_ids:
         actions[motion_id], _ = key_motion(arm, motion_id)
     assign_action(arm, actions[motion_ids[0]])
-    scene.frame_start, scene.frame_end = 1, int(actions[motion_ids[0]].frame_end)
+    if configure_scene:
+        scene.frame_start, scene.frame_end = 1, int(actions[motion_ids[0]].frame_end)
     return arm, body_obj, actions
+
+
+def open_bundled_avatar(path):
+    """Open the shipped avatar .blend, or rebuild it in a new file where this Blender
+    cannot read a file saved by a newer one (4.2 and 4.5 read no 5.0 files)."""
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(path))
+    except RuntimeError:
+        bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+        build_avatar()
 
 
 CLASSES = ()

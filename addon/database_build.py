@@ -83,12 +83,23 @@ def _check_output(path):
 
 
 def _append_bundled():
-    """Append the bundled avatar and its actions into a temporary collection."""
+    """Bring the bundled avatar and its actions into a temporary collection.
+
+    Appended from the shipped .blend; rebuilt from code where this Blender
+    cannot read that file (one saved by Blender 5.0 does not open in 4.x).
+    """
     if not ASSET_BLEND.is_file():
         raise InputError(f"the bundled avatar {ASSET_BLEND} is missing: run `make assets`")
-    with bpy.data.libraries.load(str(ASSET_BLEND), link=False) as (src, dst):
-        dst.objects = [n for n in src.objects if n in (avatar_build.ARMATURE_NAME, avatar_build.BODY_NAME)]
-        dst.actions = [n for n in src.actions if n.startswith(avatar_build.ACTION_PREFIX)]
+    try:
+        with bpy.data.libraries.load(str(ASSET_BLEND), link=False) as (src, dst):
+            dst.objects = [n for n in src.objects
+                           if n in (avatar_build.ARMATURE_NAME, avatar_build.BODY_NAME)]
+            dst.actions = [n for n in src.actions if n.startswith(avatar_build.ACTION_PREFIX)]
+    except OSError:
+        arm, body, actions = avatar_build.build_avatar(collection=TEMP_COLLECTION,
+                                                       configure_scene=False)
+        coll = bpy.data.collections[TEMP_COLLECTION]
+        return arm, coll, [arm, body], list(actions.values())
     coll = bpy.data.collections.new(TEMP_COLLECTION)
     bpy.context.scene.collection.children.link(coll)
     for obj in dst.objects:
@@ -99,6 +110,7 @@ def _append_bundled():
 
 def _remove_appended(coll, objects, actions):
     meshes = [o.data for o in objects if o.type == "MESH"]
+    materials = [m for mesh in meshes for m in mesh.materials if m is not None]
     armatures = [o.data for o in objects if o.type == "ARMATURE"]
     for obj in objects:
         bpy.data.objects.remove(obj)
@@ -108,6 +120,9 @@ def _remove_appended(coll, objects, actions):
     for arm in armatures:
         if arm.users == 0:
             bpy.data.armatures.remove(arm)
+    for material in set(materials):
+        if material.users == 0:
+            bpy.data.materials.remove(material)
     for action in actions:
         bpy.data.actions.remove(action)
     bpy.data.collections.remove(coll)

@@ -24,7 +24,7 @@ def render_avatar_footage(motion, path, azimuth=22.5, elevation=15.0, variant="h
     A clean plate is written beside the video as ``<name>.plate.png``.
     The current file is replaced by a fresh empty one afterwards.
     """
-    bpy.ops.wm.open_mainfile(filepath=str(ASSET_BLEND))
+    avatar_build.open_bundled_avatar(ASSET_BLEND)
     arm = bpy.data.objects[avatar_build.ARMATURE_NAME]
     body = bpy.data.objects[avatar_build.BODY_NAME]
     if variant != "average":

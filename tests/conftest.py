@@ -1,5 +1,6 @@
 """Shared fixtures. The repo root is imported as the package ``eigenmotion``."""
 
+import os
 import pathlib
 
 import numpy as np
@@ -93,3 +94,22 @@ def capture_db(registered, tmp_path_factory):
                      "--quiet"]) == 0
     registered.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     return path
+
+
+_EXIT_STATUS = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS["code"] = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    """The bpy module of Blender 4.x can crash while Python shuts down (exit code 139)
+    after every test has run; leave with pytest's own status instead."""
+    import sys
+
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and bpy.app.version < (5, 0, 0) and "code" in _EXIT_STATUS:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_EXIT_STATUS["code"])

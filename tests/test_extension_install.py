@@ -35,7 +35,9 @@ SCRIPT = textwrap.dedent("""
     assert doc["segments"], doc
     assert bpy.ops.extensions.package_uninstall(repo_index=1, pkg_id="eigenmotion") == {"FINISHED"}
     assert not (work / "user" / "extensions" / "user_default" / "eigenmotion").exists()
-    print("INSTALL-TEST-OK")
+    print("INSTALL-TEST-OK", flush=True)
+    import os
+    os._exit(0)  # bpy 4.2 can crash while tearing down at exit; the test is over by then
 """)
 
 

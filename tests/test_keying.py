@@ -257,9 +257,7 @@ def test_bone_map_presets_round_trip_and_drive_keying(blend, tmp_path):
 def _fcurves(animation_data):
     action = animation_data.action
     if hasattr(action, "layers") and action.layers:
-        from bpy_extras import anim_utils
-
-        return anim_utils.action_get_channelbag_for_slot(action, animation_data.action_slot).fcurves
+        return action.layers[0].strips[0].channelbag(animation_data.action_slot).fcurves
     return action.fcurves
 
 
