@@ -11,6 +11,11 @@ from .errors import InputError
 
 __all__ = ["rasterise_silhouette", "rasterise_views", "orthographic_view"]
 
+# Neighbouring triangles evaluate their shared edge in float32 from opposite ends, so a
+# pixel centre on it can land a hair outside both: a tolerance in edge-function units
+# (pixels², i.e. ~1e-3 px for a 1 px edge) keeps meshes watertight.
+_EDGE_EPS = np.float32(1e-3)
+
 _SUBPIXEL_BITS = 4
 
 
@@ -126,7 +131,7 @@ def _cover(mask, width, xs, ys, sign, box, cap, chunk=50000):
         inside = (px <= b[2]) & (py <= b[3])
         cx, cy = px.astype(np.float32) + 0.5, py.astype(np.float32) + 0.5
         for i, j in ((0, 1), (1, 2), (2, 0)):
-            inside &= sg * ((x[j] - x[i]) * (cy - y[i]) - (y[j] - y[i]) * (cx - x[i])) >= 0
+            inside &= sg * ((x[j] - x[i]) * (cy - y[i]) - (y[j] - y[i]) * (cx - x[i])) >= -_EDGE_EPS
         mask[(py * width + px)[inside]] = 255
 
 
