@@ -4,6 +4,7 @@ import bpy
 
 from ..core.errors import EigenmotionError, InputError
 from ..core.rig_transfer import TARGET_MAPS, detect_target_map, load_bone_map, save_bone_map
+from .properties import has_settings
 
 
 def settings_map(settings):
@@ -24,7 +25,7 @@ class _BoneMapOperator:
 
     @classmethod
     def poll(cls, context):
-        return context.scene is not None and hasattr(context.scene, "eigenmotion")
+        return has_settings(context)
 
     def execute(self, context):
         try:

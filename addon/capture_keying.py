@@ -49,21 +49,21 @@ def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None,
                  if s.view is not None and s.motion in {k[0] for k in keyed}]
         if views:
             facing = keying.facing_for_camera(arm, scene.camera, max(views)[1][0])
-    action, _ = keying.key_motion_on(arm, deltas, root, mapping, frame_start=scene.frame_start,
-                                     facing=facing)
-    scene.frame_end = scene.frame_start + n_scene - 1
-    name = action.name
     if nla:
         _to_nla(arm, deltas, root, keyed, mapping, facing, scene.frame_start, scene_fps / fps,
                 first_frame, blend_frames)
         name = f"{len(keyed)} NLA strips"
+    else:
+        name = keying.key_motion_on(arm, deltas, root, mapping, frame_start=scene.frame_start,
+                                    facing=facing)[0].name
+    scene.frame_end = scene.frame_start + n_scene - 1
     return {"action": name, "bone_map": mapping_name, "facing": facing,
             "frames": (scene.frame_start, scene.frame_end), "keyed": keyed}
 
 
 def _to_nla(arm, deltas, root, keyed, mapping, facing, frame_start, ratio, first_frame, blend):
-    """Replace the baked action by one NLA strip per keyed segment."""
-    ad = arm.animation_data
+    """One NLA strip per keyed segment, replacing any earlier capture result."""
+    ad = arm.animation_data_create()
     for track in [t for t in ad.nla_tracks if t.name.startswith(keying.CAPTURE_ACTION)]:
         ad.nla_tracks.remove(track)
     for old in [a for a in bpy.data.actions if a.name.startswith(keying.CAPTURE_ACTION + "_")]:

@@ -10,6 +10,7 @@ in background mode, so there the whole generator runs synchronously.
 import bpy
 
 from ..core.errors import EigenmotionError
+from .properties import has_settings
 
 
 class StepsOperatorMixin:
@@ -24,7 +25,7 @@ class StepsOperatorMixin:
 
     @classmethod
     def poll(cls, context):
-        return context.scene is not None and hasattr(context.scene, "eigenmotion")
+        return has_settings(context)
 
     def _fail(self, context, exc):
         self.set_status(context, str(exc))

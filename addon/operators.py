@@ -6,6 +6,7 @@ from ..core.errors import EigenmotionError, InputError
 from ..core.summary import summarise_database
 from . import database_build
 from .modal import StepsOperatorMixin
+from .properties import has_settings
 
 
 def build_options_from_settings(settings):
@@ -39,7 +40,7 @@ class EIGENMOTION_OT_inspect_database(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return context.scene is not None and hasattr(context.scene, "eigenmotion")
+        return has_settings(context)
 
     def execute(self, context):
         settings = context.scene.eigenmotion

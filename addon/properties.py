@@ -135,6 +135,11 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
     capture_status: StringProperty(name="Capture Status", default="")
 
 
+def has_settings(context):
+    """Whether the context has a scene with Eigenmotion settings (the operators' poll)."""
+    return context.scene is not None and hasattr(context.scene, "eigenmotion")
+
+
 def attach():
     """Hang the settings on every scene as a PropertyGroup pointer."""
     bpy.types.Scene.eigenmotion = PointerProperty(type=EIGENMOTION_PG_settings)

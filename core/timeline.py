@@ -8,6 +8,7 @@ character carries on from where the previous segment left it.
 
 import numpy as np
 
+from . import rig
 from .errors import InputError
 from .motion_library import MOTION_IDS, build_clip
 from .rotations import matrix_to_quaternion, quaternion_to_matrix
@@ -54,8 +55,7 @@ def bake_segments(segments, n_frames, first_frame=0):
     keyed : list of (motion, start, end)
         The segments that were keyed with a library clip.
     """
-    rest = build_clip("walk")
-    pose = np.broadcast_to(np.eye(3), rest.deltas.shape[1:]).copy()
+    pose = np.broadcast_to(np.eye(3), (len(rig.BONES), 3, 3)).copy()  # the rest pose
     deltas = np.empty((n_frames,) + pose.shape)
     root = np.zeros((n_frames, 3))
     carry = np.zeros(3)   # horizontal position reached so far

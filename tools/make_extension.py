@@ -10,6 +10,7 @@ Usage: python -m tools.make_extension [--out build/extension] [--platforms linux
 """
 
 import argparse
+import json
 import pathlib
 import shutil
 import subprocess
@@ -39,7 +40,7 @@ def manifest_with_wheels(text, wheels, platforms):
             continue
         lines.append(line)
     first_table = next(i for i, line in enumerate(lines) if line.startswith("["))
-    entries = [f"platforms = [{', '.join(repr(p).replace(chr(39), chr(34)) for p in platforms)}]",
+    entries = [f"platforms = {json.dumps(list(platforms))}",
                "wheels = [",
                *[f'  "./wheels/{w}",' for w in wheels], "]", ""]
     return "\n".join(lines[:first_table] + entries + lines[first_table:]) + "\n"
