@@ -1,10 +1,11 @@
 # Eigenmotion developer entry points. Every target sets up .venv from nothing first.
 PYTHON ?= python3
+SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-footage default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
 
 setup: $(STAMP)
 
@@ -44,24 +45,43 @@ demo: setup
 	./eigenmotion build --out build/demo/library.sqlite
 	./eigenmotion info build/demo/library.sqlite
 
-bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic
+# Every benchmark prints its table and keeps it in build/bench/<name>.txt (Blender's own
+# log lines left out); `make bench` then pastes them all into README.md.
+BENCH_OUT := build/bench
+BENCH_LOG := grep --line-buffered -Ev '^[0-9]{2}:[0-9]{2}\.[0-9]{3} ' | tee
+
+bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-footage
+	$(PY) -m tools.readme_bench
 
 bench-index: setup
-	$(PY) -m bench.index
+	@mkdir -p $(BENCH_OUT)
+	set -o pipefail; $(PY) -u -m bench.index 2>&1 | $(BENCH_LOG) $(BENCH_OUT)/index.txt
 
 bench-template: setup
-	$(PY) -m bench.template
+	@mkdir -p $(BENCH_OUT)
+	set -o pipefail; $(PY) -u -m bench.template 2>&1 | $(BENCH_LOG) $(BENCH_OUT)/template.txt
 
 bench-build: setup
-	$(PY) -m bench.build
+	@mkdir -p $(BENCH_OUT)
+	set -o pipefail; $(PY) -u -m bench.build 2>&1 | $(BENCH_LOG) $(BENCH_OUT)/build.txt
 
-# Needs ../shared/data/le2i and the default database (make demo writes it).
-bench-capture: setup
+# The default database (make demo writes it too); capture benchmarks need ../shared/data/le2i.
+default-db: setup
+	@mkdir -p $(BENCH_OUT)
 	test -f build/demo/library.sqlite || ./eigenmotion build --out build/demo/library.sqlite --quiet
-	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -m bench.capture
+
+bench-capture: default-db
+	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.capture 2>&1 | \
+		$(BENCH_LOG) $(BENCH_OUT)/capture.txt
 
 bench-capture-synthetic: setup
-	$(PY) -m bench.capture_synthetic
+	@mkdir -p $(BENCH_OUT)
+	set -o pipefail; $(PY) -u -m bench.capture_synthetic 2>&1 | \
+		$(BENCH_LOG) $(BENCH_OUT)/capture-synthetic.txt
+
+bench-footage: default-db
+	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.footage_entries 2>&1 | \
+		$(BENCH_LOG) $(BENCH_OUT)/footage.txt
 
 # Regenerate the bundled avatar .blend, then the contact sheet from it.
 assets: setup
@@ -69,6 +89,8 @@ assets: setup
 
 docs: setup
 	$(PY) -m tools.contact_sheet
+	test -f build/demo/library.sqlite || ./eigenmotion build --out build/demo/library.sqlite --quiet
+	$(PY) -m tools.readme_figures
 
 # One zip per platform in build/extension/dist, OpenCV wheels inside (downloads them).
 extension: setup

@@ -74,13 +74,7 @@ def _cmd_build(args):
 def _cmd_capture(args):
     from .core.capture_service import capture_video, write_json
 
-    plate = None
-    if args.plate:
-        import cv2
-
-        plate = cv2.imread(args.plate, cv2.IMREAD_COLOR)
-        if plate is None:
-            raise InputError(f"{args.plate}: cannot read the background plate image")
+    plate = _read_plate(args.plate)
     keyed = None
     if args.armature:
         import bpy
@@ -123,6 +117,85 @@ def _cmd_capture(args):
     print(f"{doc['frame_count']} frames ({duration:.1f} s) in {seconds:.1f} s "
           f"({duration / seconds:.1f}x real time), {len(segments)} segments"
           + (f"; wrote {args.json}" if args.json else ""))
+    return 0
+
+
+def _frames(text):
+    try:
+        a, b = (int(v) for v in text.split("-"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"frames must be A-B (0-based, inclusive), got {text!r}") from None
+    return a, b
+
+
+def _read_plate(path):
+    if not path:
+        return None
+    import cv2
+
+    plate = cv2.imread(path, cv2.IMREAD_COLOR)
+    if plate is None:
+        raise InputError(f"{path}: cannot read the background plate image")
+    return plate
+
+
+def footage_clips(args):
+    """:class:`~.core.footage_entries.FootageClip` list from ``add-footage`` arguments."""
+    from .core.footage_entries import FootageClip, read_clip_csv
+
+    if args.csv:
+        if args.videos or args.motion:
+            raise InputError("give either --csv or --motion with videos, not both")
+        return read_clip_csv(args.csv, frame_base=args.frame_base)
+    if not args.motion or not args.videos:
+        raise InputError("add-footage needs --motion ID and at least one video (or --csv FILE)")
+    az, el = args.view_azimuth or [0.0], args.view_elevation or [0.0]
+    n = len(args.videos)
+    if len(az) not in (1, n) or len(el) not in (1, n):
+        raise InputError(f"{n} videos: give one --view-azimuth/--view-elevation for all, or one "
+                         f"per video")
+    views = tuple(zip(az * (n // len(az)), el * (n // len(el))))
+    start, end = args.frames if args.frames else (None, None)
+    return [FootageClip(tuple(args.videos), args.motion, start, end, views, args.action)]
+
+
+def _cmd_add_footage(args):
+    from .core.footage_entries import add_footage, list_takes
+
+    db = add_footage(args.db, footage_clips(args), plate=_read_plate(args.plate),
+                     progress=None if args.quiet else
+                     (lambda step: print(f"clip {step[0] + 1}/{step[1]}" if step[0] < step[1]
+                                         else "refitting the eigenspace and the B-tree")))
+    takes = list_takes(db)
+    print(f"{args.db}: {len(db)} entries ({sum(t['entries'] for t in takes)} from footage in "
+          f"{len(takes)} takes), {len(db.motions)} motions")
+    return 0
+
+
+def _cmd_entries(args):
+    from .core import MotionDatabase
+    from .core.footage_entries import list_takes
+
+    with MotionDatabase.load(args.db) as db:
+        takes = list_takes(db)
+        avatar = sum(e.origin == "avatar" for e in db.entries)
+    if args.json:
+        print(json.dumps({"avatar_entries": avatar, "takes": takes}, indent=2))
+        return 0
+    print(f"{avatar} avatar entries; {len(takes)} footage takes")
+    for t in takes:
+        print(f"  take {t['take']:>3}  {t['motion']:<16} frames {t['frames'][0]}-{t['frames'][1]}"
+              f"  {t['entries']:>3} entries  action {t['action']}  {', '.join(t['sources'])}")
+    return 0
+
+
+def _cmd_remove_footage(args):
+    from .core.footage_entries import list_takes, remove_takes
+
+    db = remove_takes(args.db, args.takes)
+    print(f"{args.db}: removed take(s) {', '.join(map(str, args.takes))}; {len(db)} entries, "
+          f"{len(list_takes(db))} footage takes left")
     return 0
 
 
@@ -197,6 +270,39 @@ def build_parser():
                    help="one NLA strip per segment (blending in) instead of one baked action")
     c.add_argument("--quiet", action="store_true", help="no segment lines")
     c.set_defaults(func=_cmd_capture)
+
+    f = sub.add_parser("add-footage", help="teach the database motions from real footage "
+                       "(entries cut the way capture cuts windows; eigenspace refit)",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    f.add_argument("videos", nargs="*", metavar="VIDEO",
+                   help="synchronised videos of one performance, one per camera")
+    f.add_argument("--db", required=True, help="motion database (.sqlite), updated in place")
+    f.add_argument("--motion", default="", help="motion id the clip shows")
+    f.add_argument("--frames", type=_frames, default=None, metavar="A-B",
+                   help="labelled frame range (0-based, inclusive; default: the whole clip)")
+    f.add_argument("--action", default="",
+                   help="3D action capture keys for this motion (default: EM_<motion>)")
+    f.add_argument("--view-azimuth", type=float, action="append", metavar="DEG",
+                   help="camera azimuth of each video (repeat per video, or once for all)")
+    f.add_argument("--view-elevation", type=float, action="append", metavar="DEG",
+                   help="camera elevation of each video (positive looks down)")
+    f.add_argument("--csv", default="", help="labelled clips: columns video, motion, start, end "
+                   "[, azimuth, elevation, action]; videos relative to the CSV")
+    f.add_argument("--frame-base", type=int, default=0,
+                   help="first frame number in the CSV (1 for 1-based labels)")
+    f.add_argument("--plate", default="", help="clean background image of the same camera")
+    f.add_argument("--quiet", action="store_true", help="no progress lines")
+    f.set_defaults(func=_cmd_add_footage)
+
+    e = sub.add_parser("entries", help="list a database's footage takes")
+    e.add_argument("--db", required=True, help="motion database (.sqlite)")
+    e.add_argument("--json", action="store_true", help="print JSON instead of text")
+    e.set_defaults(func=_cmd_entries)
+
+    r = sub.add_parser("remove-footage", help="remove footage takes from a database (refit)")
+    r.add_argument("takes", nargs="+", type=int, metavar="TAKE", help="take numbers (see entries)")
+    r.add_argument("--db", required=True, help="motion database (.sqlite), updated in place")
+    r.set_defaults(func=_cmd_remove_footage)
 
     demo = sub.add_parser("demo", help="run the core pipeline end to end on generated data")
     demo.add_argument("--out", default="build/demo", help="output folder (default: build/demo)")

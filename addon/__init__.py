@@ -12,20 +12,23 @@ from . import (
     bvh_export,
     capture_operators,
     cli_command,
+    footage_entry_operators,
     modal,
     operators,
     panels,
+    preferences,
     properties,
 )
 
-_MODULES = (properties, modal, operators, capture_operators, bone_map_operators, bvh_export,
-            panels, cli_command)
+_MODULES = (preferences, properties, modal, operators, capture_operators, bone_map_operators,
+            bvh_export, footage_entry_operators, panels, cli_command)
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(
     tuple(cls for module in _MODULES for cls in module.CLASSES))
 
 
 def register():
     _register_classes()
+    preferences.apply_tab_name()
     properties.attach()
     cli_command.register()
 

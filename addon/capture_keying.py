@@ -12,6 +12,7 @@ import numpy as np
 from ..core.capture_service import iter_capture_video
 from ..core.errors import InputError
 from ..core.rig_transfer import TARGET_MAPS, detect_target_map
+from ..core.steps import drive
 from ..core.timeline import bake_segments, warp_clip
 from . import keying
 
@@ -129,15 +130,8 @@ def capture_onto(video, database, armature, start=0, end=None, plate=None, thres
         ``action``, ``bone_map``, ``frames`` (scene frame range) and
         ``keyed`` (the segments keyed with a library clip).
     """
-    steps = iter_capture_onto(video, database, armature, start, end, plate, threshold, nla,
-                              mapping)
-    while True:
-        try:
-            step = next(steps)
-        except StopIteration as done:
-            return done.value
-        if progress is not None:
-            progress(*step)
+    return drive(iter_capture_onto(video, database, armature, start, end, plate, threshold, nla,
+                                   mapping), None if progress is None else lambda s: progress(*s))
 
 
 PREVIEW_PREFIX = "EM_preview_"

@@ -5,7 +5,7 @@ import pathlib
 import bpy
 
 from ..core.errors import EigenmotionError, InputError
-from . import capture_keying
+from . import capture_keying, preferences
 from .bone_map_operators import settings_map
 from .modal import StepsOperatorMixin
 
@@ -24,8 +24,10 @@ def footage_path(settings):
 def _inputs(context):
     s = context.scene.eigenmotion
     video = footage_path(s)
-    if not s.database_path:
-        raise InputError("Choose the motion database first")
+    database = preferences.database_path(s)
+    if not s.database_path and not pathlib.Path(database).is_file():
+        raise InputError(f"Choose the motion database first (no default database at {database}; "
+                         f"Build Database writes one there)")
     if s.target is None:
         raise InputError("Choose the character armature to key")
     plate = None
@@ -37,7 +39,7 @@ def _inputs(context):
             raise InputError(f"{s.plate_path}: cannot read the background plate image")
     end = None if s.footage_end < 0 else s.footage_end
     return {"video": video,
-            "database": bpy.path.abspath(s.database_path), "armature": s.target.name,
+            "database": database, "armature": s.target.name,
             "start": s.footage_start, "end": end, "plate": plate, "nla": s.use_nla,
             "mapping": settings_map(s)}
 

@@ -4,13 +4,14 @@ import bpy
 
 from ..core.errors import EigenmotionError, InputError
 from ..core.summary import summarise_database
-from . import database_build
+from . import database_build, preferences
 from .modal import StepsOperatorMixin
 from .properties import has_settings
 
 
 def build_options_from_settings(settings):
-    """:class:`~.database_build.BuildOptions` from the scene's Eigenmotion settings."""
+    """:class:`~.database_build.BuildOptions` from the scene's Eigenmotion settings
+    (an empty Database field writes the default database of the preferences' folder)."""
     try:
         elevations = tuple(float(v) for v in settings.ring_elevations.split(",") if v.strip())
     except ValueError:
@@ -20,7 +21,7 @@ def build_options_from_settings(settings):
     if not variants:
         raise InputError("choose at least one body variant")
     return database_build.BuildOptions(
-        output=bpy.path.abspath(settings.database_path),
+        output=preferences.database_path(settings, create=True),
         avatar=settings.avatar.name if settings.avatar else "",
         variants=variants,
         actions=tuple(a.strip() for a in settings.actions.split(",") if a.strip()),
@@ -44,10 +45,7 @@ class EIGENMOTION_OT_inspect_database(bpy.types.Operator):
 
     def execute(self, context):
         settings = context.scene.eigenmotion
-        path = bpy.path.abspath(settings.database_path)
-        if not path:
-            self.report({"ERROR"}, "Choose a motion database file first")
-            return {"CANCELLED"}
+        path = preferences.database_path(settings)
         try:
             summary = summarise_database(path)
         except EigenmotionError as exc:
@@ -69,10 +67,7 @@ class EIGENMOTION_OT_build_database(StepsOperatorMixin, bpy.types.Operator):
     bl_label = "Build Database"
 
     def steps(self, context):
-        settings = context.scene.eigenmotion
-        if not settings.database_path:
-            raise InputError("Choose where to write the motion database first")
-        return database_build.iter_build(build_options_from_settings(settings))
+        return database_build.iter_build(build_options_from_settings(context.scene.eigenmotion))
 
     def progress(self, context, step):
         settings = context.scene.eigenmotion

@@ -2,11 +2,13 @@
 
 import bpy
 
+from . import preferences
+
 
 class _EigenmotionPanel:
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
-    bl_category = "Eigenmotion"
+    bl_category = preferences.DEFAULT_TAB  # the preferences can move the panels to another tab
 
 
 class EIGENMOTION_PT_main(_EigenmotionPanel, bpy.types.Panel):
@@ -26,6 +28,8 @@ class EIGENMOTION_PT_database(_EigenmotionPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.eigenmotion
         layout.prop(settings, "database_path", text="")
+        if not settings.database_path:
+            layout.label(text=f"Default: {preferences.default_database(context)}", icon="INFO")
         row = layout.row(align=True)
         row.operator("eigenmotion.build_database", icon="RENDER_ANIMATION")
         row.operator("eigenmotion.inspect_database", icon="VIEWZOOM")
@@ -36,6 +40,51 @@ class EIGENMOTION_PT_database(_EigenmotionPanel, bpy.types.Panel):
             box.label(text=settings.database_status)
             if settings.database_motions:
                 box.label(text=settings.database_motions)
+
+
+class EIGENMOTION_UL_takes(bpy.types.UIList):
+    """Footage takes of the database, each with a remove button."""
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property,
+                  index=0, flt_flag=0):
+        row = layout.row(align=True)
+        row.label(text=f"{item.take}: {item.motion}", icon="FILE_MOVIE")
+        row.label(text=f"{item.frame_start}-{item.frame_end} ({item.entries})")
+        row.label(text=item.sources)
+        row.operator("eigenmotion.remove_footage_take", text="", icon="X").take = item.take
+
+
+class EIGENMOTION_PT_add_footage(_EigenmotionPanel, bpy.types.Panel):
+    bl_idname = "EIGENMOTION_PT_add_footage"
+    bl_label = "Add Footage"
+    bl_parent_id = "EIGENMOTION_PT_database"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        s = context.scene.eigenmotion
+        layout.use_property_split = True
+        layout.prop(s, "teach_csv")
+        if s.teach_csv:
+            layout.prop(s, "teach_frame_base")
+        else:
+            layout.prop(s, "teach_footage")
+            layout.prop(s, "teach_motion")
+            layout.prop(s, "teach_action")
+            col = layout.column(align=True)
+            col.prop(s, "teach_start")
+            col.prop(s, "teach_end")
+            col = layout.column(align=True, heading="Camera")
+            col.prop(s, "teach_azimuth")
+            col.prop(s, "teach_elevation")
+        layout.use_property_split = False
+        row = layout.row(align=True)
+        row.operator("eigenmotion.add_footage_entries", icon="ADD")
+        row.operator("eigenmotion.list_footage_takes", text="", icon="FILE_REFRESH")
+        if s.teach_status:
+            layout.label(text=s.teach_status)
+        layout.template_list("EIGENMOTION_UL_takes", "", s, "footage_takes", s,
+                             "footage_take_index", rows=3)
 
 
 class EIGENMOTION_PT_build(_EigenmotionPanel, bpy.types.Panel):
@@ -104,7 +153,7 @@ class EIGENMOTION_PT_capture(_EigenmotionPanel, bpy.types.Panel):
             image = bpy.data.images.get(f"EM_preview_{s.segment_index:02d}")
             if image is not None:
                 box = layout.box()
-                box.label(text="Footage template | matched database template")
+                box.label(text="Top: footage template · bottom: matched entry (motion | posture)")
                 box.template_icon(icon_value=image.preview_ensure().icon_id, scale=8)
             row = layout.row(align=True)
             row.operator("eigenmotion.rekey_segments", icon="FILE_REFRESH")
@@ -146,6 +195,7 @@ class EIGENMOTION_PT_bone_map(_EigenmotionPanel, bpy.types.Panel):
             layout.label(text="Empty: the preset that fits the character is used", icon="INFO")
 
 
-CLASSES = (EIGENMOTION_PT_main, EIGENMOTION_PT_database, EIGENMOTION_PT_build,
+CLASSES = (EIGENMOTION_PT_main, EIGENMOTION_PT_database, EIGENMOTION_UL_takes,
+           EIGENMOTION_PT_add_footage, EIGENMOTION_PT_build,
            EIGENMOTION_UL_segments, EIGENMOTION_PT_capture, EIGENMOTION_UL_bone_map,
            EIGENMOTION_PT_bone_map)

@@ -46,6 +46,17 @@ class EIGENMOTION_PG_bone_pair(bpy.types.PropertyGroup):
     target: StringProperty(name="Character Bone", description="Bone of your character")
 
 
+class EIGENMOTION_PG_take(bpy.types.PropertyGroup):
+    """One footage take of the database (the entries cut from one labelled clip)."""
+
+    take: IntProperty(name="Take", description="Take number in the database")
+    motion: StringProperty(name="Motion", description="Motion id the take teaches")
+    frame_start: IntProperty(name="Start", description="First frame its windows cover")
+    frame_end: IntProperty(name="End", description="Last frame its windows cover")
+    entries: IntProperty(name="Entries", description="Database entries cut from it")
+    sources: StringProperty(name="Videos", description="Video file(s) of the take")
+
+
 def _preset_items(_self, _context):
     from ..core.rig_transfer import TARGET_MAPS
 
@@ -68,6 +79,33 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
         name="Motions", description="Motion ids in the inspected database", default="")
     database_status: StringProperty(
         name="Status", description="Result of the last inspection", default="")
+
+    # -- footage entries (Database › Add Footage) -----------------------------
+    teach_footage: StringProperty(
+        name="Footage", subtype="FILE_PATH", default="",
+        description="Video (or image folder) of a person performing one motion")
+    teach_csv: StringProperty(
+        name="Clip List", subtype="FILE_PATH", default="",
+        description="CSV of labelled clips (video, motion, start, end[, azimuth, elevation, "
+                    "action]); used instead of the single clip when set")
+    teach_frame_base: IntProperty(name="CSV First Frame", default=0, min=0, max=1,
+                                  description="Frame numbering of the CSV: 0- or 1-based")
+    teach_motion: StringProperty(name="Motion", default="fall",
+                                 description="Motion id the clip shows")
+    teach_action: StringProperty(
+        name="Action", default="",
+        description="3D action capture keys for this motion (empty: the library's EM_<motion>)")
+    teach_start: IntProperty(name="First Frame", default=0, min=0,
+                             description="First labelled frame (0-based)")
+    teach_end: IntProperty(name="Last Frame", default=-1, min=-1,
+                           description="Last labelled frame (inclusive); -1: to the end")
+    teach_azimuth: FloatProperty(name="Azimuth", default=0.0,
+                                 description="Direction of the camera around the person (deg)")
+    teach_elevation: FloatProperty(name="Elevation", default=0.0,
+                                   description="Camera elevation (deg, positive looks down)")
+    footage_takes: CollectionProperty(type=EIGENMOTION_PG_take)
+    footage_take_index: IntProperty(name="Take", default=0)
+    teach_status: StringProperty(name="Add Footage Status", default="")
 
     # -- database build -----------------------------------------------------
     avatar: PointerProperty(
@@ -149,4 +187,5 @@ def detach():
     del bpy.types.Scene.eigenmotion
 
 
-CLASSES = (EIGENMOTION_PG_segment, EIGENMOTION_PG_bone_pair, EIGENMOTION_PG_settings)
+CLASSES = (EIGENMOTION_PG_segment, EIGENMOTION_PG_bone_pair, EIGENMOTION_PG_take,
+           EIGENMOTION_PG_settings)

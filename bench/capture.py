@@ -73,21 +73,29 @@ def main(argv=None):
             print(f"{r['room']:<15} {r['video']:<16} {r['label']:<8} {r['hit']:>3} "
                   f"{r['false_alarms']:>3} {onset:>6} {r['rtf']:6.1f}  {','.join(r['motions'])}")
     print()
-    print(f"{'room':<15} {'videos':>6} {'falls':>5} {'TP':>4} {'FP':>4} {'FN':>4} "
+    print_totals(results, args.rooms)
+
+
+def f1_scores(results):
+    """(tp, fp, fn, precision, recall, F1) of fall events over evaluated videos."""
+    falls = sum(r["label"] == "fall" for r in results)
+    tp = sum(r["hit"] for r in results)
+    fp = sum(r["false_alarms"] for r in results)
+    p = tp / (tp + fp) if tp + fp else 0.0
+    rec = tp / falls if falls else 0.0
+    return tp, fp, falls - tp, p, rec, (2 * p * rec / (p + rec) if p + rec else 0.0)
+
+
+def print_totals(results, rooms, label="room"):
+    print(f"{label:<15} {'videos':>6} {'falls':>5} {'TP':>4} {'FP':>4} {'FN':>4} "
           f"{'precision':>9} {'recall':>7} {'F1':>6} {'|onset| fr':>10} {'RTF':>6}")
-    for room in args.rooms + ["all"]:
+    for room in list(rooms) + ["all"]:
         rs = [r for r in results if room == "all" or r["room"] == room]
-        falls = sum(r["label"] == "fall" for r in rs)
-        tp = sum(r["hit"] for r in rs)
-        fp = sum(r["false_alarms"] for r in rs)
-        fn = falls - tp
-        p = tp / (tp + fp) if tp + fp else 0.0
-        rec = tp / falls if falls else 0.0
-        f1 = 2 * p * rec / (p + rec) if p + rec else 0.0
+        tp, fp, fn, p, rec, f1 = f1_scores(rs)
         onsets = [abs(r["onset"]) for r in rs if r["onset"] is not None]
         mean_onset = sum(onsets) / len(onsets) if onsets else float("nan")
         rtf = sum(r["rtf"] for r in rs) / len(rs)
-        print(f"{room:<15} {len(rs):>6} {falls:>5} {tp:>4} {fp:>4} {fn:>4} {p:9.3f} {rec:7.3f} "
+        print(f"{room:<15} {len(rs):>6} {tp + fn:>5} {tp:>4} {fp:>4} {fn:>4} {p:9.3f} {rec:7.3f} "
               f"{f1:6.3f} {mean_onset:10.1f} {rtf:6.1f}")
 
 

@@ -29,7 +29,7 @@ def auc(positive, negative):
                  / (pos.size * neg.size))
 
 
-def run(azimuths, elevation):
+def run(azimuths, elevation, mode="both"):
     import bpy
     import cv2
 
@@ -40,7 +40,8 @@ def run(azimuths, elevation):
     tmp = pathlib.Path(tempfile.mkdtemp())
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     known = [m for m in MOTION_IDS if m not in LEFT_OUT]
-    report = build(BuildOptions(output=str(tmp / "db.sqlite"), actions=tuple(known)))
+    report = build(BuildOptions(output=str(tmp / "db.sqlite"), actions=tuple(known),
+                                template={"mode": mode}))
     results = []
     for motion in MOTION_IDS:
         for k, az in enumerate(azimuths):
@@ -64,11 +65,14 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--azimuths", type=float, nargs="+", default=[15.0, 105.0, 195.0, 285.0])
     parser.add_argument("--elevation", type=float, default=15.0)
+    parser.add_argument("--mode", choices=("difference", "overlay", "both"), default="both",
+                        help="template mode of the database")
     args = parser.parse_args(argv)
-    results, report = run(args.azimuths, args.elevation)
+    results, report = run(args.azimuths, args.elevation, args.mode)
     print(f"Database: {report.entries} entries of {len(report.motions)} motions "
           f"(left out: {', '.join(LEFT_OUT)}); footage: heavy body, azimuths "
-          f"{', '.join(f'{a:g}' for a in args.azimuths)}, elevation {args.elevation:g}°")
+          f"{', '.join(f'{a:g}' for a in args.azimuths)}, elevation {args.elevation:g}°; "
+          f"template mode {args.mode}")
     print(f"{'motion':<18} {'clips':>5} {'top-1':>6}  answers")
     print("-" * 60)
     correct = total = 0

@@ -19,7 +19,7 @@ from eigenmotion.core import Entry, Matcher, MotionTemplate, StillMotionError, b
 from eigenmotion.core.synthetic import MOTIONS, render_clip
 
 
-def run(sizes, trials, seed, weighting="recency"):
+def run(sizes, trials, seed, weighting="recency", mode="both"):
     ring = [(m, az, el, render_clip(m, 24, az, el))
             for m in MOTIONS for az in range(0, 360, 45) for el in (0.0, 30.0)]
     rng = np.random.default_rng(seed)
@@ -28,7 +28,7 @@ def run(sizes, trials, seed, weighting="recency"):
                 for m in MOTIONS for _ in range(trials)]
     rows = []
     for size in sizes:
-        mt = MotionTemplate(size=size, weighting=weighting)
+        mt = MotionTemplate(size=size, weighting=weighting, mode=mode)
         t0 = time.perf_counter()
         X, entries = [], []
         for m, az, el, clip in ring:
@@ -53,14 +53,17 @@ def main(argv=None):
     parser.add_argument("--trials", type=int, default=12, help="held-out clips per motion")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--weighting", choices=("recency", "uniform"), default="recency")
+    parser.add_argument("--modes", nargs="+", choices=("difference", "overlay", "both"),
+                        default=["both", "difference"], help="template modes to compare")
     args = parser.parse_args(argv)
-    rows = run(args.sizes, args.trials, args.seed, args.weighting)
     print(f"{len(MOTIONS)} motions, 16 ring views, {args.trials} held-out clips per motion, "
           f"{args.weighting} weighting")
-    print(f"{'size':>5} {'top-1':>7} {'ms/template':>12} {'k (95%)':>8} {'still views':>12}")
-    print("-" * 48)
-    for size, acc, ms, k, lost in rows:
-        print(f"{size:>5} {acc:7.3f} {ms:12.2f} {k:>8} {lost:>12}")
+    print(f"{'mode':>10} {'size':>5} {'top-1':>7} {'ms/template':>12} {'k (95%)':>8} "
+          f"{'still views':>12}")
+    print("-" * 59)
+    for mode in args.modes:
+        for size, acc, ms, k, lost in run(args.sizes, args.trials, args.seed, args.weighting, mode):
+            print(f"{mode:>10} {size:>5} {acc:7.3f} {ms:12.2f} {k:>8} {lost:>12}")
 
 
 if __name__ == "__main__":

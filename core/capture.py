@@ -3,10 +3,15 @@
 Sliding windows of several lengths end every ``stride`` frames; each window's
 silhouettes become a motion template (same parameters as the database, the
 frame step scaled to the footage's frame rate), matched against the
-database. Every frame takes the label of the best-matching window covering it
-(a window that saw no motion only if no window covering the frame did), and
-runs of equal labels become segments. Silhouettes are kept only for the
-longest window, so memory does not grow with the video.
+database. Every frame takes the label of the most confident window covering
+it — the one whose nearest motion beats the next-nearest *other* motion by the
+widest margin (a window that saw no motion only if no window covering the
+frame did) — and runs of equal labels become segments. The margin, not the
+raw distance, decides because windows of different lengths and contents sit
+at different distances from everything: a long window over walking and a fall
+is near walk *and* near fall, a short one over the fall alone is clearly fall.
+Silhouettes are kept only for the longest window, so memory does not grow with
+the video.
 """
 
 from collections import deque
@@ -34,6 +39,7 @@ class WindowMatch:
     candidates: tuple
     entry_id: int = -1
     thumbnail: np.ndarray | None = None
+    margin: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -138,7 +144,7 @@ class CaptureAnalyzer:
             for (start, stop), t, m in zip(spans, templates, self.matcher.match_many(np.stack(templates))):
                 self.windows.append(WindowMatch(start, stop, m.motion, m.distance, m.accepted,
                                                 m.view, m.candidates[:5], m.entry_id,
-                                                _thumbnail(t, self.template.size)))
+                                                _thumbnail(t, self.template), m.margin))
 
     def segments(self):
         """Ordered, non-overlapping segments covering the frames fed so far."""
@@ -151,16 +157,16 @@ class CaptureAnalyzer:
                              f"need at least {self.lengths[0]}")
         n = self._last - self._first + 1
         best = np.full(n, -1)
-        best_d = np.full(n, np.inf)
+        best_m = np.full(n, -np.inf)
         still = np.full(n, -1)
         for w_idx, w in enumerate(self.windows):
             a, b = w.start - self._first, w.end - self._first + 1
             if w.motion == STILL:
                 still[a:b] = np.where(still[a:b] < 0, w_idx, still[a:b])
                 continue
-            better = best_d[a:b] > w.distance
+            better = best_m[a:b] < w.margin
             best[a:b] = np.where(better, w_idx, best[a:b])
-            best_d[a:b] = np.where(better, w.distance, best_d[a:b])
+            best_m[a:b] = np.where(better, w.margin, best_m[a:b])
         chosen = np.where(best >= 0, best, still)
         # Frames before the first window ends take the first window's label.
         first = chosen[chosen >= 0][0]
@@ -183,9 +189,9 @@ class CaptureAnalyzer:
         return segments
 
     def _merge_short(self, runs):
-        """Fold runs shorter than ``min_segment`` into the neighbour that matched better."""
+        """Fold runs shorter than ``min_segment`` into the more confident neighbour."""
         def best(run):
-            return min(self.windows[i].distance for i in run[2])
+            return -max(self.windows[i].margin for i in run[2])
 
         while len(runs) > 1:
             lengths = [b - a + 1 for a, b, _ in runs]
@@ -213,33 +219,37 @@ class CaptureAnalyzer:
         return runs
 
 
-THUMB = 24  # side of the stored template thumbnails: 576 bytes a window
+THUMB = 24  # height of the stored template thumbnails: 576 bytes a window (1152 for "both")
 
 
-def _thumbnail(vector, size):
+def _thumbnail(vector, template):
     """A small uint8 picture of a template, kept per window for the panel's preview."""
     import cv2
 
-    img = vector.reshape(size, size)
-    img = cv2.resize(img, (THUMB, THUMB), interpolation=cv2.INTER_AREA)
+    h, w = template.shape
+    img = vector.reshape(h, w)
+    img = cv2.resize(img, (THUMB * w // h, THUMB), interpolation=cv2.INTER_AREA)
     top = float(img.max())
     return (np.clip(img / top, 0, 1) * 255).astype(np.uint8) if top > 0 else img.astype(np.uint8)
 
 
 def preview(segment, database, size=96):
-    """Side-by-side uint8 image (size, 2 * size): the segment's footage template and the
-    matched database entry's template (reconstructed from the eigenspace)."""
+    """Stacked uint8 image: the segment's footage template on top, the matched database
+    entry's template (reconstructed from the eigenspace) below; ``size`` pixels high each,
+    as wide as the template's aspect ("both": motion left, posture right)."""
     import cv2
 
-    out = np.zeros((size, 2 * size), dtype=np.uint8)
+    h, w = database.template.shape
+    width = size * w // h
+    out = np.zeros((2 * size, width), dtype=np.uint8)
     if segment.thumbnail is not None:
-        out[:, :size] = cv2.resize(segment.thumbnail, (size, size), interpolation=cv2.INTER_NEAREST)
+        out[:size] = cv2.resize(segment.thumbnail, (width, size), interpolation=cv2.INTER_NEAREST)
     if segment.entry_id >= 0:
         coords = database.coordinates()[segment.entry_id]
-        img = database.eigenspace.inverse_transform(coords).reshape(database.template.size, -1)
+        img = database.eigenspace.inverse_transform(coords).reshape(h, w)
         img = np.clip(img / max(float(img.max()), 1e-6), 0, 1)
-        out[:, size:] = cv2.resize((img * 255).astype(np.uint8), (size, size),
-                                   interpolation=cv2.INTER_AREA)
+        out[size:] = cv2.resize((img * 255).astype(np.uint8), (width, size),
+                                interpolation=cv2.INTER_AREA)
     return out
 
 

@@ -8,8 +8,9 @@ import time
 
 from .capture import CaptureAnalyzer, segments_to_json
 from .database import MotionDatabase
-from .errors import CancelledError, InputError
+from .errors import InputError
 from .footage import open_footage, silhouettes
+from .steps import drive
 
 __all__ = ["capture_video", "write_json"]
 
@@ -58,16 +59,11 @@ def capture_video(video, database, start=0, end=None, plate=None, threshold=None
         The JSON document, the segments, and the wall time.
     """
     t0 = time.perf_counter()
-    steps = iter_capture_video(video, database, start, end, plate, threshold, progress)
-    while True:
-        try:
-            next(steps)
-        except StopIteration as done:
-            doc, segments = done.value
-            return doc, segments, time.perf_counter() - t0
-        if should_cancel is not None and should_cancel():
-            steps.close()
-            raise CancelledError("capture cancelled; nothing was written")
+    doc, segments = drive(iter_capture_video(video, database, start, end, plate, threshold,
+                                             progress),
+                          should_cancel=should_cancel,
+                          cancelled="capture cancelled; nothing was written")
+    return doc, segments, time.perf_counter() - t0
 
 
 def write_json(doc, path):

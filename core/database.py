@@ -5,12 +5,15 @@ Layout (schema version :data:`SCHEMA_VERSION`)::
     meta(name TEXT PRIMARY KEY, value TEXT)          -- JSON values
     arrays(name TEXT PRIMARY KEY, dtype, shape, data BLOB)
     entries(id INTEGER PRIMARY KEY, motion, action, frame_start, frame_end,
-            fps, azimuth_deg, elevation_deg)
+            fps, azimuth_deg, elevation_deg, origin, source, take)
     points(id INTEGER PRIMARY KEY, key INTEGER, coords BLOB)   -- + index on key
 
-``arrays`` holds the eigenspace (mean, basis, variances; float32) and the
-quantiser (section origins and widths; float64). ``points`` shares its ids
-with ``entries`` and is the B-tree of :mod:`.index`. There is no pickle: every
+``arrays`` holds the eigenspace (mean, basis, variances; float32), the
+quantiser (section origins and widths; float64) and every entry's template
+(float16, ``n_features`` × 2 bytes an entry: 9 KB with the default 48 × 96
+template, 2.9 MB for the default library), kept so that entries can be added
+(footage) or removed and the eigenspace refit over all of them. ``points``
+shares its ids with ``entries`` and is the B-tree of :mod:`.index`. There is no pickle: every
 value is JSON text, an integer, a float or a raw little-endian array.
 
 Saving writes a temporary file beside the target and renames it over the
@@ -36,12 +39,13 @@ from .validation import as_float_matrix
 
 __all__ = ["SCHEMA_VERSION", "Entry", "MotionDatabase", "build_database"]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 FORMAT_NAME = "eigenmotion-motion-database"
 _TABLES = ("meta", "arrays", "entries", "points")
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 _ENTRY_COLUMNS = ("motion", "action", "frame_start", "frame_end", "fps",
-                  "azimuth_deg", "elevation_deg")
+                  "azimuth_deg", "elevation_deg", "origin", "source", "take")
+ORIGINS = ("avatar", "footage")
 
 
 @dataclass(frozen=True)
@@ -55,11 +59,19 @@ class Entry:
     action : str
         Source 3D action whose motion capture keys for this entry.
     frame_start, frame_end : int
-        Frame range of the clip in the action (end inclusive).
+        Frame range of the clip (end inclusive): in the action for avatar
+        entries, in the video (0-based) for footage entries.
     fps : float
         Frame rate of the clip.
     azimuth_deg, elevation_deg : float
-        Direction of the (virtual) camera that filmed it.
+        Direction of the (virtual or real) camera that filmed it.
+    origin : {"avatar", "footage"}
+        Filmed by the virtual ring, or made from real footage (claim 3).
+    source : str
+        Footage entries: the video file.
+    take : int
+        Footage entries: one number per labelled clip added, shared by the
+        windows cut from it (what the panel lists and removes); -1 otherwise.
     """
 
     motion: str
@@ -69,12 +81,17 @@ class Entry:
     fps: float = 30.0
     azimuth_deg: float = 0.0
     elevation_deg: float = 0.0
+    origin: str = "avatar"
+    source: str = ""
+    take: int = -1
 
     def __post_init__(self):
         if not isinstance(self.motion, str) or not self.motion.strip():
             raise InputError(f"entry motion must be a non-empty string, got {self.motion!r}")
         if not (np.isfinite(self.fps) and self.fps > 0):
             raise InputError(f"entry fps must be positive, got {self.fps}")
+        if self.origin not in ORIGINS:
+            raise InputError(f"entry origin must be one of {ORIGINS}, got {self.origin!r}")
         if self.frame_end < self.frame_start:
             raise InputError(f"entry frame range {self.frame_start}-{self.frame_end} is reversed")
 
@@ -95,15 +112,19 @@ class MotionDatabase:
         Default acceptance distance of :class:`~.matcher.Matcher`.
     path : str or None
         File this database was loaded from.
+    templates : ndarray of float16, shape (n_entries, n_features), optional
+        The entries' templates, for refitting (see :meth:`with_entries`).
     """
 
-    def __init__(self, template, eigenspace, index, entries, threshold=None, path=None):
+    def __init__(self, template, eigenspace, index, entries, threshold=None, path=None,
+                 templates=None):
         self.template = template
         self.eigenspace = eigenspace
         self.index = index
         self.entries = tuple(entries)
         self.threshold = None if threshold is None else float(threshold)
         self.path = path
+        self.templates = None if templates is None else np.asarray(templates, dtype=np.float16)
 
     def __len__(self):
         return len(self.entries)
@@ -122,6 +143,56 @@ class MotionDatabase:
     def project(self, templates):
         """Template vectors (n, size*size) or (size*size,) → eigen-coordinates, float32."""
         return self.eigenspace.transform(templates)
+
+    # -- adding and removing entries -------------------------------------------
+    def _refit(self, templates, entries):
+        return build_database(templates, entries, template=self.template,
+                              n_components=self.eigenspace.n_components,
+                              n_digits=self.index.n_digits, n_sections=self.index.n_sections,
+                              leaf_size=self.index.leaf_size, threshold=self.threshold)
+
+    def with_entries(self, templates, entries, template_params=None):
+        """A new database with ``entries`` added: eigenspace refit over all templates.
+
+        Parameters
+        ----------
+        templates : array-like of float32, shape (n, n_features)
+        entries : sequence of Entry, length n
+        template_params : dict, optional
+            Parameters the new templates were made with; they must equal this
+            database's (:meth:`MotionTemplate.get_params`).
+
+        Raises
+        ------
+        InputError
+            Other template parameters, or templates of the wrong length.
+        DatabaseError
+            The database keeps no templates (nothing to refit over).
+        """
+        if template_params is not None and dict(template_params) != self.template.get_params():
+            mine = self.template.get_params()
+            diff = ", ".join(f"{k}={template_params.get(k)!r} (database: {mine[k]!r})"
+                             for k in mine if template_params.get(k) != mine[k])
+            raise InputError(f"templates made with other parameters than the database's: {diff}")
+        X = as_float_matrix(templates, "templates", n_features=self.template.n_features)
+        return self._refit(np.concatenate([self._stored(), X]), list(self.entries) + list(entries))
+
+    def without_entries(self, ids):
+        """A new database without the entries at rows ``ids`` (eigenspace refit)."""
+        drop = {int(i) for i in ids}
+        bad = sorted(i for i in drop if not 0 <= i < len(self.entries))
+        if bad:
+            raise InputError(f"no entries with ids {bad} (the database has {len(self.entries)})")
+        keep = [i for i in range(len(self.entries)) if i not in drop]
+        if len(keep) < 2:
+            raise InputError("a database needs at least two entries; not removing them all")
+        return self._refit(self._stored()[keep], [self.entries[i] for i in keep])
+
+    def _stored(self):
+        if self.templates is None:
+            raise DatabaseError(f"{self.path or 'this database'} keeps no templates, so its "
+                                f"eigenspace cannot be refit; rebuild it")
+        return self.templates.astype(np.float32)
 
     # -- persistence --------------------------------------------------------
     def save(self, path):
@@ -177,15 +248,19 @@ class MotionDatabase:
             "explained_variance_ratio": es.explained_variance_ratio_,
             "quantiser_origin": q.origin_, "quantiser_width": q.width_,
         }
+        if self.templates is not None:
+            arrays["templates"] = self.templates
         conn.executemany("INSERT INTO arrays VALUES (?, ?, ?, ?)", [
             (name, a.dtype.str, json.dumps(list(a.shape)), np.ascontiguousarray(a).tobytes())
             for name, a in arrays.items()])
         conn.execute("CREATE TABLE entries (id INTEGER PRIMARY KEY, motion TEXT NOT NULL, "
                      "action TEXT NOT NULL, frame_start INTEGER NOT NULL, "
                      "frame_end INTEGER NOT NULL, fps REAL NOT NULL, "
-                     "azimuth_deg REAL NOT NULL, elevation_deg REAL NOT NULL)")
+                     "azimuth_deg REAL NOT NULL, elevation_deg REAL NOT NULL, "
+                     "origin TEXT NOT NULL, source TEXT NOT NULL, take INTEGER NOT NULL)")
         conn.executemany(
-            f"INSERT INTO entries (id, {', '.join(_ENTRY_COLUMNS)}) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+            f"INSERT INTO entries (id, {', '.join(_ENTRY_COLUMNS)}) "
+            f"VALUES ({', '.join('?' * (len(_ENTRY_COLUMNS) + 1))})",
             [(i, *(asdict(e)[c] for c in _ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
         coords = self.coordinates()
         write_points(conn, "points", np.arange(len(self.entries)), q.keys(coords), coords)
@@ -249,8 +324,12 @@ class MotionDatabase:
         if index.ntotal != len(entries) or not entries:
             raise DatabaseError(f"{path}: {len(entries)} entries but {index.ntotal} indexed points")
         template = MotionTemplate(**meta["template"])
+        templates = arrays.get("templates")
+        if templates is not None and templates.shape != (len(entries), template.n_features):
+            raise DatabaseError(f"{path}: stored templates have shape {templates.shape}, expected "
+                                f"({len(entries)}, {template.n_features})")
         return cls(template, eigenspace, index, entries, threshold=meta.get("threshold"),
-                   path=str(path))
+                   path=str(path), templates=templates)
 
     def close(self):
         """Close the SQLite connection held for cell lookups."""
@@ -314,4 +393,4 @@ def build_database(templates, entries, template=None, n_components=0.95, n_digit
     eigenspace = Eigenspace(n_components=n_components).fit(X)
     index = BTreeIndex(n_digits=n_digits, n_sections=n_sections, section_width=section_width,
                        leaf_size=leaf_size).fit(eigenspace.transform(X))
-    return MotionDatabase(template, eigenspace, index, entries, threshold=threshold)
+    return MotionDatabase(template, eigenspace, index, entries, threshold=threshold, templates=X)

@@ -163,7 +163,8 @@ class RunningPlate:
         return self.plate
 
 
-def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap_seconds=4.0):
+def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip",
+                bootstrap_seconds=4.0, bootstrap_samples=48):
     """Stream (index, silhouette uint8) over a clip with a running plate.
 
     Parameters
@@ -176,8 +177,16 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap_second
         Working width in pixels (frames are downscaled, aspect kept).
     plate : ndarray, optional
         Clean background image (any size); replaces the running median.
+    bootstrap : {"clip", "head"}, default "clip"
+        Where the running median starts from: the median of
+        ``bootstrap_samples`` frames spread over the whole range (a first,
+        decode-only pass; a person who sits still at the start but moves later
+        is not baked into the background), or of the first
+        ``bootstrap_seconds`` only (one pass, for live or very long footage).
     bootstrap_seconds : float
-        Look-ahead used to start the running median.
+        Look-ahead of the "head" start.
+    bootstrap_samples : int
+        Frames kept for the "clip" start (memory: this many working frames).
     """
     info = open_footage(path)
     if plate is not None:
@@ -185,12 +194,20 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap_second
         for i, frame in iter_frames(path, start, end):
             yield i, ex(frame)
         return
+    if bootstrap not in ("clip", "head"):
+        raise InputError(f"bootstrap must be 'clip' or 'head', got {bootstrap!r}")
     running = RunningPlate(info.fps)
-    boot_end = start + int(bootstrap_seconds * info.fps)
-    if end is not None:
-        boot_end = min(boot_end, end)
-    running.bootstrap([_work(f, width) for _, f in iter_frames(path, start, boot_end,
-                                                               running.every)])
+    if bootstrap == "clip":
+        last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
+        every = max(1, (last - start + 1) // max(1, int(bootstrap_samples)))
+        boot_end = start - 1  # the running update starts at once
+        running.bootstrap([_work(f, width) for _, f in iter_frames(path, start, end, every)])
+    else:
+        boot_end = start + int(bootstrap_seconds * info.fps)
+        if end is not None:
+            boot_end = min(boot_end, end)
+        running.bootstrap([_work(f, width) for _, f in iter_frames(path, start, boot_end,
+                                                                   running.every)])
     ex = SilhouetteExtractor(running.plate)
     for i, frame in iter_frames(path, start, end):
         small = _work(frame, width)

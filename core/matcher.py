@@ -40,6 +40,10 @@ class Match:
         Motion id of the nearest entry, even when not accepted ("" for "still").
     entry_id : int
         Row of the nearest entry in ``database.entries`` (-1 for "still").
+    margin : float
+        How much farther the nearest entry of any *other* motion is than the
+        nearest entry (its distance, or when every retrieved neighbour shows the
+        same motion the farthest neighbour's, a lower bound); a confidence.
     """
 
     motion: str
@@ -49,6 +53,7 @@ class Match:
     candidates: tuple
     nearest: str = ""
     entry_id: int = -1
+    margin: float = 0.0
 
 
 class Matcher:
@@ -107,6 +112,9 @@ class Matcher:
                 best.setdefault(entries[i].motion, float(d))
         nearest = entries[ids[0]]
         accepted = float(dist[0]) < self.threshold_
+        others = [d for m, d in best.items() if m != nearest.motion]
+        valid = dist[ids >= 0]
+        runner_up = others[0] if others else float(valid[-1])
         return Match(
             motion=nearest.motion if accepted else UNKNOWN,
             view=(nearest.azimuth_deg, nearest.elevation_deg),
@@ -115,6 +123,7 @@ class Matcher:
             candidates=tuple(best.items()),
             nearest=nearest.motion,
             entry_id=int(ids[0]),
+            margin=runner_up - float(dist[0]),
         )
 
 

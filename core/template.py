@@ -6,7 +6,13 @@ A clip of binary silhouettes ``(T, H, W)`` becomes a single float32 image:
   frames *t* and *t + step* (pixels that did not change are removed, i.e. the
   XOR of the two masks) are overlaid;
 * ``mode="overlay"`` (the Fig. 4/5 variant): the background-removed silhouettes
-  themselves are overlaid.
+  themselves are overlaid;
+* ``mode="both"``: the two side by side, an image of ``size × 2·size`` — how
+  the figure moved and the posture it moved through. Difference images alone
+  are blind to posture: a seated person waving, a walk seen end-on and a fall
+  can leave similar scatters of changed pixels, while their overlaid
+  silhouettes (a seated block, an upright column, a body ending on the floor)
+  differ.
 
 ``weighting="recency"`` weights later frames more, as in a motion history
 image, so that the template also encodes the direction of the motion.
@@ -30,7 +36,7 @@ from .validation import as_silhouettes, check_positive_int
 
 __all__ = ["MotionTemplate", "WindowedTemplates"]
 
-_MODES = ("difference", "overlay")
+_MODES = ("difference", "overlay", "both")
 _WEIGHTINGS = ("uniform", "recency")
 _FILTERS = (None, "log", "sobel")
 
@@ -60,7 +66,7 @@ class WindowedTemplates:
 
     Attributes
     ----------
-    templates : ndarray of float32, shape (n_windows, size * size)
+    templates : ndarray of float32, shape (n_windows, n_features)
         Unit-norm template vectors; all-zero rows for still windows.
     starts : ndarray of int64, shape (n_windows,)
         First frame of each window.
@@ -91,8 +97,14 @@ class MotionTemplate:
         Frame offset of the difference images: frame *t* against *t + step*.
         At 24–30 fps a single frame moves a walking body seen from the front
         by less than outline noise; every second frame registers it.
-    mode : {"difference", "overlay"}, default "difference"
-        Overlay difference images (claim 2) or the silhouettes themselves.
+    mode : {"difference", "overlay", "both"}, default "both"
+        Overlay difference images (claim 2), the silhouettes themselves, or
+        both side by side (the default: see the module docstring).
+    pose_weight : float, default 0.2
+        With ``mode="both"``, the share of the template's energy given to the
+        silhouette overlay (each half is normalised, then weighted by
+        ``sqrt(1 - pose_weight)`` and ``sqrt(pose_weight)``): motion stays the
+        main cue, posture breaks its ties.
     weighting : {"uniform", "recency"}, default "recency"
         Weights rising linearly with time (motion history), or equal weights.
         A uniform overlay of differences is the same forwards and backwards,
@@ -124,12 +136,13 @@ class MotionTemplate:
         chosen with ``bench/template.py`` and the outline-jitter test.
     """
 
-    def __init__(self, size=48, step=2, mode="difference", weighting="recency",
+    def __init__(self, size=48, step=2, mode="both", pose_weight=0.2, weighting="recency",
                  margin=0.1, filter=None, filter_sigma=1.0, min_motion=0.003,
                  change_threshold=0.12, smoothing=0.8):
         self.size = size
         self.step = step
         self.mode = mode
+        self.pose_weight = pose_weight
         self.weighting = weighting
         self.margin = margin
         self.filter = filter
@@ -145,6 +158,8 @@ class MotionTemplate:
         check_positive_int(self.step, "step")
         if self.mode not in _MODES:
             raise InputError(f"mode must be one of {_MODES}, got {self.mode!r}")
+        if not 0.0 < float(self.pose_weight) < 1.0:
+            raise InputError(f"pose_weight must be between 0 and 1 (exclusive), got {self.pose_weight}")
         if self.weighting not in _WEIGHTINGS:
             raise InputError(f"weighting must be one of {_WEIGHTINGS}, got {self.weighting!r}")
         if self.filter not in _FILTERS:
@@ -164,6 +179,7 @@ class MotionTemplate:
         """Return the constructor parameters as a JSON-friendly dict."""
         return {
             "size": int(self.size), "step": int(self.step), "mode": self.mode,
+            "pose_weight": float(self.pose_weight),
             "weighting": self.weighting, "margin": float(self.margin),
             "filter": self.filter, "filter_sigma": float(self.filter_sigma),
             "min_motion": float(self.min_motion),
@@ -172,14 +188,19 @@ class MotionTemplate:
         }
 
     @property
+    def shape(self):
+        """Shape of the template image: ``(size, size)``, or ``(size, 2 * size)`` for "both"."""
+        return (self.size, 2 * self.size) if self.mode == "both" else (self.size, self.size)
+
+    @property
     def n_features(self):
-        """Length of a template vector, ``size * size``."""
-        return self.size * self.size
+        """Length of a template vector: ``size * size`` (twice that for "both")."""
+        return self.shape[0] * self.shape[1]
 
     @property
     def min_frames(self):
         """Shortest clip that has a template: ``step + 1`` frames for differences."""
-        return self.step + 1 if self.mode == "difference" else 2
+        return 2 if self.mode == "overlay" else self.step + 1
 
     # -- computation --------------------------------------------------------
     def image(self, silhouettes):
@@ -192,7 +213,7 @@ class MotionTemplate:
 
         Returns
         -------
-        ndarray of float32, shape (size, size)
+        ndarray of float32, shape :attr:`shape`
             Unit L2 norm.
 
         Raises
@@ -213,7 +234,7 @@ class MotionTemplate:
         return img
 
     def transform(self, silhouettes):
-        """Raster-scanned motion template, shape (size * size,), float32, unit norm.
+        """Raster-scanned motion template, shape (n_features,), float32, unit norm.
 
         See :meth:`image` for parameters and errors.
         """
@@ -256,8 +277,19 @@ class MotionTemplate:
             return None
         if self._is_still(frames):
             return None
-        diffs = self._changes(frames)
-        layers = diffs if self.mode == "difference" else frames
+        if self.mode == "difference":
+            return self._overlay(self._changes(frames))
+        if self.mode == "overlay":
+            return self._overlay(frames)
+        motion, pose = self._overlay(self._changes(frames)), self._overlay(frames)
+        if motion is None or pose is None:
+            return None
+        w = float(self.pose_weight)
+        return np.concatenate([np.float32(np.sqrt(1.0 - w)) * motion,
+                               np.float32(np.sqrt(w)) * pose], axis=1)
+
+    def _overlay(self, layers):
+        """Weighted sum of (n, S, S) layers, filtered, unit norm; None if it is empty."""
         n = layers.shape[0]
         if self.weighting == "recency":
             weights = np.arange(1, n + 1, dtype=np.float32) / n

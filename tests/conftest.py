@@ -2,6 +2,7 @@
 
 import os
 import pathlib
+import tempfile
 
 import numpy as np
 import pytest
@@ -9,6 +10,10 @@ import pytest
 from tools.package_alias import load_package
 
 load_package()
+
+# Blender's user folders (preferences, the default database folder) go to a scratch
+# directory, never the developer's home; set before anything imports bpy.
+os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="eigenmotion-user-"))
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"

@@ -78,7 +78,9 @@ def test_operator_and_cli_say_the_same(blend, saved_synthetic_db, capsys):
 def test_operator_reports_bad_database(blend, tmp_path, capsys):
     bpy = blend
     settings = bpy.context.scene.eigenmotion
-    with pytest.raises(RuntimeError, match="Choose a motion database file first"):
+    # An empty field means the default database of the preferences' folder.
+    with pytest.raises(RuntimeError, match=r"eigenmotion/databases/library\.sqlite: no such motion "
+                                           r"database file"):
         bpy.ops.eigenmotion.inspect_database()
     bad = tmp_path / "junk.sqlite"
     bad.write_text("junk" * 100)

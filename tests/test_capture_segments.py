@@ -21,8 +21,11 @@ def analyzer_factory(synthetic_db_inputs):
     return make
 
 
-def w(start, end, motion, distance):
-    return WindowMatch(start, end, motion, distance, True, (0.0, 0.0), ((motion, distance),))
+def w(start, end, motion, distance, margin=None):
+    """A window match; unless given, the margin makes nearer windows more confident."""
+    margin = 1.0 - distance if margin is None else margin
+    return WindowMatch(start, end, motion, distance, True, (0.0, 0.0), ((motion, distance),),
+                       margin=margin)
 
 
 def test_segments_cover_every_frame_in_order(analyzer_factory):
@@ -34,6 +37,17 @@ def test_segments_cover_every_frame_in_order(analyzer_factory):
     assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
         [("walk", 0, 29), ("fall", 30, 69), ("walk", 70, 99)]
     assert segs[1].distance == 0.2
+
+
+def test_the_most_confident_window_labels_a_frame(analyzer_factory):
+    # A long window over walking and the fall is nearer to walk (0.30) than the short one
+    # over the fall alone is to fall (0.45), but fall beats its runner-up by more.
+    an = analyzer_factory([w(0, 99, "walk", 0.30, margin=0.02),
+                           w(40, 79, "fall", 0.45, margin=0.20)])
+    segs = an.segments()
+    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
+        [("walk", 0, 39), ("fall", 40, 79), ("walk", 80, 99)]
+    assert [s.distance for s in segs] == [0.30, 0.45, 0.30]
 
 
 def test_short_runs_merge_into_the_better_neighbour(analyzer_factory):

@@ -107,7 +107,12 @@ def test_bad_files_give_one_clear_error(saved, tmp_path):
     newer = tmp_path / "newer.sqlite"
     newer.write_bytes(data)
     write_other(newer, "UPDATE meta SET value = '99' WHERE name = 'schema_version'")
-    cases["newer.sqlite"] = "schema version 99, but this Eigenmotion reads version 1; rebuild"
+    cases["newer.sqlite"] = "schema version 99, but this Eigenmotion reads version 2; rebuild"
+
+    older = tmp_path / "older.sqlite"  # schema 1 kept no templates: cannot be refit, rebuild
+    older.write_bytes(data)
+    write_other(older, "UPDATE meta SET value = '1' WHERE name = 'schema_version'")
+    cases["older.sqlite"] = "schema version 1, but this Eigenmotion reads version 2; rebuild"
 
     empty_db = tmp_path / "noentries.sqlite"
     empty_db.write_bytes(data)
@@ -125,7 +130,7 @@ def test_build_input_checks(synthetic_db_inputs):
     mt, X, entries = synthetic_db_inputs
     with pytest.raises(InputError, match="112 templates but 3 entries"):
         build_database(X, entries[:3], template=mt)
-    with pytest.raises(InputError, match="templates has 1024 features, expected 2304"):
+    with pytest.raises(InputError, match="templates has 2048 features, expected 4608"):
         build_database(X, entries)
     with pytest.raises(InputError, match="entries must be Entry objects"):
         build_database(X, ["walk"] * len(X), template=mt)

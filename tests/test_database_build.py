@@ -1,5 +1,6 @@
 """Database build in Blender: projection and silhouettes against Blender, operator = CLI, bad input."""
 
+import os
 import pathlib
 
 import numpy as np
@@ -232,3 +233,26 @@ def test_bad_input_is_reported_and_nothing_is_left(blend, tmp_path, capsys, case
     assert cli.main(cli_args) == 2
     assert message.replace("\\", "") in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_empty_database_field_uses_the_default_database(blend, tmp_path):
+    """No path chosen: Build writes the preferences' default database and Inspect reads it."""
+    bpy = blend
+    from eigenmotion.addon import preferences
+
+    s = bpy.context.scene.eigenmotion
+    s.database_path = ""
+    s.actions, s.ring_azimuths, s.ring_elevations, s.silhouette_resolution = "walk,fall", 4, "0", 64
+    default = preferences.default_database()
+    # Not enabled through the add-on manager: no preferences, Blender's user data folder.
+    assert preferences.get() is None and preferences.tab_name() == "Eigenmotion"
+    assert default.parent == pathlib.Path(os.environ["BLENDER_USER_RESOURCES"], "datafiles",
+                                          "eigenmotion", "databases")
+    default.unlink(missing_ok=True)
+    try:
+        assert bpy.ops.eigenmotion.build_database() == {"FINISHED"}
+        assert default.is_file() and s.database_path == ""
+        assert bpy.ops.eigenmotion.inspect_database() == {"FINISHED"}
+        assert s.database_status.startswith("8 entries, 2 motions")
+    finally:
+        default.unlink(missing_ok=True)

@@ -19,6 +19,19 @@ SCRIPT = textwrap.dedent("""
     pkg = importlib.import_module("bl_ext.user_default.eigenmotion")
     assert pathlib.Path(pkg.__file__).is_relative_to(work), pkg.__file__
     assert hasattr(bpy.ops.eigenmotion, "capture_footage")
+    # Preferences: the default database folder is the extension's user folder, and the
+    # sidebar tab can be renamed (the panels move).
+    prefs = bpy.context.preferences.addons["bl_ext.user_default.eigenmotion"].preferences
+    addon_prefs = importlib.import_module("bl_ext.user_default.eigenmotion.addon.preferences")
+    folder = addon_prefs.database_folder(create=True)
+    assert folder.is_dir() and folder.is_relative_to(work / "user"), folder
+    assert folder == pathlib.Path(bpy.utils.extension_path_user(
+        "bl_ext.user_default.eigenmotion", path="databases")), folder
+    prefs.tab_name = "Mocap"
+    assert bpy.types.EIGENMOTION_PT_capture.bl_category == "Mocap"
+    assert bpy.types.EIGENMOTION_PT_main.is_registered
+    prefs.database_folder = str(work / "dbs")
+    assert addon_prefs.default_database() == work / "dbs" / "library.sqlite"
     build = importlib.import_module("bl_ext.user_default.eigenmotion.addon.database_build")
     report = build.build(build.BuildOptions(output=str(work / "db.sqlite"),
                                             actions=("walk", "pick_up", "fall"), n_azimuths=6,

@@ -30,6 +30,10 @@ def test_recognises_held_out_views(known_db, rng):
             assert m.accepted and m.motion == m.nearest
             assert m.candidates[0] == (m.nearest, pytest.approx(m.distance))
             assert [d for _, d in m.candidates] == sorted(d for _, d in m.candidates)
+            # The margin: the nearest other motion's distance minus the nearest distance.
+            if len(m.candidates) > 1:
+                assert m.margin == pytest.approx(m.candidates[1][1] - m.distance)
+            assert m.margin >= 0.0
             hits += m.motion == motion
             total += 1
     assert hits / total >= 0.8
@@ -47,6 +51,15 @@ def test_threshold_makes_unknown_first_class(known_db, rng):
     assert all(r.nearest in known_db.motions for r in rejected)
     zero = Matcher(known_db, threshold=0.0).match_silhouettes(held_out_clip("walk", rng))
     assert zero.motion == "unknown" and zero.view is not None
+
+
+def test_margin_when_every_neighbour_shows_one_motion(known_db, rng):
+    # One neighbour retrieved: no other motion is seen, the margin is a lower bound of 0.
+    m = Matcher(known_db, n_neighbours=1).match_silhouettes(held_out_clip("walk", rng))
+    assert len(m.candidates) == 1 and m.margin == 0.0
+    wide = Matcher(known_db, n_neighbours=len(known_db)).match_silhouettes(
+        held_out_clip("walk", rng))
+    assert wide.margin == pytest.approx(wide.candidates[1][1] - wide.distance)
 
 
 def test_still_clip_is_answered_still(known_db):
@@ -78,7 +91,7 @@ def test_calibrate_threshold():
 
 
 def test_bad_matcher_input(known_db):
-    with pytest.raises(InputError, match="X has 5 features, expected 1024"):
+    with pytest.raises(InputError, match="X has 5 features, expected 2048"):
         Matcher(known_db).match(np.zeros(5))
     with pytest.raises(InputError, match="mode must be 'exact' or 'approximate'"):
         Matcher(known_db, mode="cell").match(np.zeros(1024))

@@ -18,13 +18,35 @@ def cosine(a, b):
     return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
 
 
-def test_output_is_unit_norm_float32_raster():
-    mt = MotionTemplate(size=48)
+@pytest.mark.parametrize("mode, shape", [("difference", (48, 48)), ("overlay", (48, 48)),
+                                         ("both", (48, 96))])
+def test_output_is_unit_norm_float32_raster(mode, shape):
+    mt = MotionTemplate(size=48, mode=mode)
     v = mt.transform(render_clip("wave", 16))
-    assert v.shape == (48 * 48,) and v.dtype == np.float32
+    assert v.shape == (shape[0] * shape[1],) == (mt.n_features,) and v.dtype == np.float32
     assert np.isfinite(v).all()
     assert np.linalg.norm(v) == pytest.approx(1.0, abs=1e-5)
-    assert mt.image(render_clip("wave", 16)).shape == (48, 48)
+    assert mt.image(render_clip("wave", 16)).shape == shape == mt.shape
+
+
+def test_both_is_motion_beside_posture():
+    clip = render_clip("wave", 16)
+    both = MotionTemplate(size=32, pose_weight=0.3).image(clip)
+    motion = MotionTemplate(size=32, mode="difference").image(clip)
+    posture = MotionTemplate(size=32, mode="overlay").image(clip)
+    np.testing.assert_allclose(both[:, :32], np.sqrt(0.7) * motion, atol=1e-6)
+    np.testing.assert_allclose(both[:, 32:], np.sqrt(0.3) * posture, atol=1e-6)
+    assert MotionTemplate().mode == "both"  # the default
+    # The same motion by a figure of another posture (static pixels added inside the
+    # figure's box): difference images cannot tell them apart, the posture half can.
+    other = clip.copy()
+    ys, xs = np.nonzero(clip.any(axis=0))
+    other[:, ys.max() - 24:ys.max(), xs.min():xs.min() + 20] = 255
+    d, b = MotionTemplate(mode="difference"), MotionTemplate()
+    assert cosine(d.transform(clip), d.transform(other)) == pytest.approx(1.0, abs=1e-6)
+    bc, bo = b.image(clip), b.image(other)
+    assert cosine(bc[:, 48:].ravel(), bo[:, 48:].ravel()) < 0.97
+    assert cosine(bc.ravel(), bo.ravel()) < 0.995
 
 
 def test_translation_invariance_is_exact():
@@ -51,11 +73,11 @@ def test_scale_invariance(motion):
 def test_direction_of_motion():
     right = ellipse_clip(velocity=(3, 0))
     up = ellipse_clip(start=(100, 130), velocity=(0, -3))
-    mt = MotionTemplate(weighting="uniform")
+    mt = MotionTemplate(weighting="uniform", mode="difference")
     assert cosine(mt.transform(right), mt.transform(up)) < 0.7
     # Uniform difference overlays cannot tell time's arrow; recency weighting can.
     np.testing.assert_allclose(mt.transform(right), mt.transform(right[::-1]), atol=1e-6)
-    mhi = MotionTemplate(weighting="recency")
+    mhi = MotionTemplate(weighting="recency", mode="difference")
     assert cosine(mhi.transform(right), mhi.transform(right[::-1])) < 0.99
 
 
@@ -63,7 +85,7 @@ def test_step_and_modes_change_the_template():
     # Not a side view of a walk: that clip is time-symmetric, so recency == uniform.
     clip = render_clip("walk", 24, 30)
     base = MotionTemplate().transform(clip)
-    for kwargs in ({"step": 1}, {"step": 3}, {"mode": "overlay"}, {"filter": "log"},
+    for kwargs in ({"step": 1}, {"step": 3}, {"pose_weight": 0.5}, {"filter": "log"},
                    {"filter": "sobel"}, {"weighting": "uniform"}):
         other = MotionTemplate(**kwargs).transform(clip)
         assert np.isfinite(other).all()
@@ -73,7 +95,7 @@ def test_step_and_modes_change_the_template():
 
 def test_difference_removes_unchanged_pixels():
     # Only the right arm moves in "wave": the template must be zero where the legs are.
-    mt = MotionTemplate(size=64, margin=0.0)
+    mt = MotionTemplate(size=64, margin=0.0, mode="difference")
     img = mt.image(render_clip("wave", 20))
     assert img[-16:].max() == 0.0
     assert img.max() > 0.0
@@ -98,7 +120,7 @@ def test_windows_flag_still_parts_and_match_single_templates():
     mt = MotionTemplate(size=32)
     w = mt.windows(clip, length=8, stride=3)
     assert w.starts.tolist() == list(range(0, clip.shape[0] - 8 + 1, 3))
-    assert w.templates.shape == (len(w.starts), 32 * 32) and w.length == 8
+    assert w.templates.shape == (len(w.starts), 32 * 64) and w.length == 8
     assert np.isfinite(w.templates).all()
     assert not w.still[0] and w.still[-1]
     np.testing.assert_allclose(w.templates[0], mt.transform(clip[0:8]), atol=1e-7)
@@ -124,6 +146,7 @@ def test_bad_silhouettes(bad, message):
     ({"size": 32.5}, "size must be an integer"),
     ({"step": 0}, "step must be >= 1, got 0"),
     ({"mode": "mhi"}, "mode must be one of"),
+    ({"pose_weight": 1.0}, r"pose_weight must be between 0 and 1 \(exclusive\), got 1.0"),
     ({"filter": "canny"}, "filter must be one of"),
     ({"weighting": "log"}, "weighting must be one of"),
     ({"margin": -1}, "margin must be between 0 and 2"),
@@ -163,4 +186,4 @@ def test_outline_jitter_is_not_motion(rng):
         MotionTemplate().transform(ragged)
     # With no tolerance the flicker is taken for motion.
     naive = MotionTemplate(change_threshold=0.0, smoothing=0.0, min_motion=0.0)
-    assert naive.transform(ragged).shape == (48 * 48,)
+    assert naive.transform(ragged).shape == (48 * 96,)

@@ -2,7 +2,8 @@
 
 Per library motion, one row: five poses from the front, five from the side
 (orthographic silhouettes of the bundled avatar), and the motion template of
-each view (darker = more change), as the database build will compute them.
+each view (darker = more change): the difference half of the templates the
+database build computes.
 
 Usage: python -m tools.contact_sheet [--blend assets/eigenmotion_avatar.blend] [--out docs/motions.png]
 """
@@ -33,7 +34,7 @@ def render(blend, out):
 
     bpy.ops.wm.open_mainfile(filepath=str(blend))
     arm, body_obj = bpy.data.objects[ab.ARMATURE_NAME], bpy.data.objects[ab.BODY_NAME]
-    template = MotionTemplate()
+    template = MotionTemplate(mode="difference")  # the motion half of the database's templates
     rows = []
     header = np.full((22, CELL * 12), 255, np.uint8)
     for i, text in enumerate(["front: poses", "", "", "", "", "template",

@@ -1,0 +1,145 @@
+"""``make docs`` (second half): the capture pictures of the README, headless.
+
+* ``docs/capture_match.png`` — synthetic footage of the avatar (heavy body,
+  between two ring cameras, textured room, sensor noise) with the silhouette
+  found in it, and for the segment that covers the motion its footage
+  template (top) above the matched database template (bottom), motion on the
+  left and posture on the right, exactly as the Capture panel previews it.
+* ``docs/keyed_result.png`` — the same capture keyed onto a character (the
+  bundled avatar with its ``slim`` body) and rendered with Workbench from the
+  scene camera, which the capture turned the character to face.
+
+Everything is made by project code from project assets; no shared data.
+
+Usage: python -m tools.readme_figures [--db build/demo/library.sqlite] [--motion pick_up]
+"""
+
+import argparse
+import pathlib
+import tempfile
+
+import cv2
+import numpy as np
+
+from tools.package_alias import ROOT, load_package
+
+DOCS = ROOT / "docs"
+
+
+def _label(img, text):
+    cv2.putText(img, text, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (255, 255, 255), 2, cv2.LINE_AA)
+    cv2.putText(img, text, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
+    return img
+
+
+def footage_figure(video, segments, db, first, last, out, plate):
+    from eigenmotion.core.capture import preview
+    from eigenmotion.core.footage import iter_frames, silhouettes
+
+    picks = set(np.linspace(first, last, 5).round().astype(int).tolist())
+    masks = {i: m for i, m in silhouettes(str(video), plate=plate) if i in picks}
+    # One square crop around everything the person covers, so the figure is not all room.
+    ys, xs = np.nonzero(np.any(np.stack(list(masks.values())), axis=0))
+    side = int(1.3 * max(ys.ptp(), xs.ptp())) + 1
+    cy, cx = (ys.min() + ys.max()) // 2, (xs.min() + xs.max()) // 2
+    tiles = []
+    for i, frame in iter_frames(str(video)):
+        if i in picks:
+            small = cv2.resize(frame, (masks[i].shape[1], masks[i].shape[0]))
+            tint = small.copy()
+            tint[masks[i] > 0] = (0.45 * tint[masks[i] > 0] + (0, 0, 140)).astype(np.uint8)
+            pad = cv2.copyMakeBorder(tint, side, side, side, side, cv2.BORDER_REPLICATE)
+            crop = pad[cy + side - side // 2:cy + side + side // 2,
+                       cx + side - side // 2:cx + side + side // 2]
+            tiles.append(_label(cv2.resize(crop, (160, 160), interpolation=cv2.INTER_CUBIC),
+                                f"frame {i}"))
+    strip = np.concatenate(tiles, axis=1)
+    seg = max(segments, key=lambda s: min(s.end_frame, last) - max(s.start_frame, first))
+    pic = preview(seg, db, size=strip.shape[0] // 2)
+    pic = cv2.cvtColor(255 - pic, cv2.COLOR_GRAY2BGR)  # dark = more change, as in motions.png
+    _label(pic, f"footage {seg.start_frame}-{seg.end_frame}")
+    cv2.putText(pic, f"match: {seg.motion} d={seg.distance:.2f}", (4, pic.shape[0] // 2 + 14),
+                cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
+    gap = np.full((strip.shape[0], 6, 3), 255, np.uint8)
+    cv2.imwrite(str(out), np.concatenate([strip, gap, pic], axis=1))
+    return seg
+
+
+def keyed_figure(video, db_path, plate, out, tmp):
+    import bpy
+    import mathutils
+
+    from eigenmotion.addon import avatar_build
+    from eigenmotion.addon.capture_keying import capture_onto
+    from eigenmotion.addon.database_build import ASSET_BLEND
+
+    avatar_build.open_bundled_avatar(ASSET_BLEND)
+    scene = bpy.context.scene
+    body = bpy.data.objects[avatar_build.BODY_NAME]
+    body.data.shape_keys.key_blocks["slim"].value = 1.0
+    cam_data = bpy.data.cameras.new("Scene Camera")
+    cam = bpy.data.objects.new("Scene Camera", cam_data)
+    scene.collection.objects.link(cam)
+    cam.location = (2.4, -3.3, 1.7)
+    direction = mathutils.Vector((0.0, 0.0, 0.75)) - cam.location
+    cam.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
+    scene.camera = cam
+    bpy.ops.mesh.primitive_plane_add(size=8.0)
+    scene.world = scene.world or bpy.data.worlds.new("World")
+    scene.world.color = (0.8, 0.8, 0.8)
+    _, segments, report = capture_onto(str(video), db_path, avatar_build.ARMATURE_NAME,
+                                      plate=plate)
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.display.shading.light = "STUDIO"
+    scene.display.shading.color_type = "SINGLE"
+    scene.render.resolution_x, scene.render.resolution_y = 240, 240
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    first, last = report["frames"]
+    tiles = []
+    for k, f in enumerate(np.linspace(first, last, 5).round().astype(int)):
+        scene.frame_set(int(f))
+        scene.render.filepath = str(tmp / f"keyed_{k}.png")
+        bpy.ops.render.render(write_still=True)
+        tiles.append(_label(cv2.imread(scene.render.filepath), f"scene frame {f}"))
+    cv2.imwrite(str(out), np.concatenate(tiles, axis=1))
+    return report
+
+
+def make(db_path, motion, azimuth=30.0, elevation=15.0):
+    load_package()
+    import bpy  # noqa: F401  (the avatar footage is rendered through Blender's data)
+
+    from eigenmotion.addon.synthetic_footage import render_avatar_footage
+    from eigenmotion.core import MotionDatabase
+    from eigenmotion.core.capture_service import capture_video
+
+    DOCS.mkdir(exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = pathlib.Path(tmp)
+        video = tmp / f"{motion}.avi"
+        _, (first, last) = render_avatar_footage(motion, video, azimuth, elevation)
+        # The clip is short and the person never leaves their spot, so a running median
+        # would absorb them: use the clean plate, as the panel's Background Plate does.
+        plate = cv2.imread(str(video.with_suffix(".plate.png")))
+        with MotionDatabase.load(db_path) as db:
+            _, segments, _ = capture_video(str(video), db, plate=plate)
+            seg = footage_figure(video, segments, db, first, last, DOCS / "capture_match.png",
+                                 plate)
+        print(f"wrote {DOCS / 'capture_match.png'}: {motion} footage matched as {seg.motion} "
+              f"(d={seg.distance:.3f})")
+        report = keyed_figure(video, db_path, plate, DOCS / "keyed_result.png", tmp)
+        print(f"wrote {DOCS / 'keyed_result.png'}: action {report['action']}, "
+              f"frames {report['frames']}, bone map {report['bone_map']}")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--db", default=str(ROOT / "build" / "demo" / "library.sqlite"))
+    parser.add_argument("--motion", default="pick_up")
+    args = parser.parse_args(argv)
+    make(args.db, args.motion)
+
+
+if __name__ == "__main__":
+    main()
