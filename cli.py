@@ -11,6 +11,7 @@ the matching operator in the sidebar.
 
 import argparse
 import json
+import os
 import sys
 import time
 
@@ -140,6 +141,13 @@ def _read_plate(path):
     return plate
 
 
+def _pair(text):
+    field, sep, fmt = text.partition("=")
+    if not sep:
+        raise InputError(f"--columns takes FIELD=FORMAT pairs, got {text!r}")
+    return field.strip(), fmt.strip()
+
+
 def footage_clips(args):
     """:class:`~.core.footage_entries.FootageClip` list from ``add-footage`` arguments."""
     from .core.footage_entries import FootageClip, read_clip_csv
@@ -147,7 +155,10 @@ def footage_clips(args):
     if args.csv:
         if args.videos or args.motion:
             raise InputError("give either --csv or --motion with videos, not both")
-        return read_clip_csv(args.csv, frame_base=args.frame_base)
+        columns = dict(_pair(p) for p in args.columns.split(",") if p.strip()) \
+            if args.columns else None
+        return read_clip_csv(args.csv, frame_base=args.frame_base, columns=columns,
+                             motions=set(args.only) if args.only else None)
     if not args.motion or not args.videos:
         raise InputError("add-footage needs --motion ID and at least one video (or --csv FILE)")
     az, el = args.view_azimuth or [0.0], args.view_elevation or [0.0]
@@ -290,6 +301,12 @@ def build_parser():
                    "[, azimuth, elevation, action]; videos relative to the CSV")
     f.add_argument("--frame-base", type=int, default=0,
                    help="first frame number in the CSV (1 for 1-based labels)")
+    f.add_argument("--columns", default="", metavar="FIELD=FORMAT,...",
+                   help="another CSV layout: each field as a format of the file's columns, "
+                   "e.g. video={room}/Videos/{video},motion={label},start={fall_start_frame},"
+                   "end={fall_end_frame}")
+    f.add_argument("--only", action="append", default=[], metavar="MOTION",
+                   help="with --csv: only rows of this motion (repeatable)")
     f.add_argument("--plate", default="", help="clean background image of the same camera")
     f.add_argument("--quiet", action="store_true", help="no progress lines")
     f.set_defaults(func=_cmd_add_footage)
@@ -319,3 +336,6 @@ def main(argv=None):
     except EigenmotionError as exc:
         print(f"eigenmotion: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `eigenmotion entries … | head`: the reader left, not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0

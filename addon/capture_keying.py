@@ -10,22 +10,26 @@ import bpy
 import numpy as np
 
 from ..core.capture_service import iter_capture_video
+from ..core.database import MotionDatabase
 from ..core.errors import InputError
 from ..core.rig_transfer import TARGET_MAPS, detect_target_map
 from ..core.steps import drive
-from ..core.timeline import bake_segments, warp_clip
+from ..core.timeline import bake_segments, library_clip, warp_clip
 from . import keying
+from .action_clips import clip_resolver
 
 
 def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None, nla=False,
-                 blend_frames=4, mapping=None):
+                 blend_frames=4, mapping=None, clip_for=library_clip):
     """Bake segments into one avatar motion, time-warp it to the scene and key it on ``arm``.
 
     With ``nla`` each keyed segment becomes its own action on an NLA strip
     (one track per segment, later ones above, each blending in over
     ``blend_frames`` and holding its last pose); otherwise one baked action.
 
-    ``mapping`` (avatar → character bone) overrides the detected preset.
+    ``mapping`` (avatar → character bone) overrides the detected preset;
+    ``clip_for`` chooses each segment's 3D motion (see
+    :func:`.action_clips.clip_resolver`).
 
     Returns the keying report (see :func:`capture_onto`).
     """
@@ -34,10 +38,11 @@ def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None,
     else:
         mapping_name = mapping_name or detect_target_map(b.name for b in arm.data.bones)
         mapping = TARGET_MAPS[mapping_name]
-    deltas, root, keyed = bake_segments(segments, n_frames, first_frame=first_frame)
+    deltas, root, keyed = bake_segments(segments, n_frames, first_frame=first_frame,
+                                        clip_for=clip_for)
     if not keyed:
-        raise InputError("no segment matched a library motion that can be keyed "
-                         "(all still, unknown or from BVH entries)")
+        raise InputError("no segment matched a motion with a 3D action to key (all still, "
+                         "unknown, or matched entries whose action is not in this file)")
     scene = bpy.context.scene
     scene_fps = scene.render.fps / scene.render.fps_base
     n_scene = max(1, int(round(deltas.shape[0] * scene_fps / fps)))
@@ -105,17 +110,23 @@ def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, 
             raise InputError(f"the bone map names bones {', '.join(missing)} that armature "
                              f"{armature!r} does not have")
     steps = []
-    gen = iter_capture_video(video, database, start=start, end=end, plate=plate,
-                             threshold=threshold, progress=steps.append)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as done:
-            doc, segments = done.value
-            break
-        yield steps[-1] if steps else (0, 0)
-    report = key_segments(arm, segments, doc["fps"], doc["frame_count"] - start, start,
-                          mapping_name, nla=nla, mapping=mapping)
+    db = database if isinstance(database, MotionDatabase) else MotionDatabase.load(database)
+    try:
+        gen = iter_capture_video(video, db, start=start, end=end, plate=plate,
+                                 threshold=threshold, progress=steps.append)
+        while True:
+            try:
+                next(gen)
+            except StopIteration as done:
+                doc, segments = done.value
+                break
+            yield steps[-1] if steps else (0, 0)
+        report = key_segments(arm, segments, doc["fps"], doc["frame_count"] - start, start,
+                              mapping_name, nla=nla, mapping=mapping,
+                              clip_for=clip_resolver(db.entries))
+    finally:
+        if db is not database:
+            db.close()
     return doc, segments, report
 
 

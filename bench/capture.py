@@ -87,7 +87,8 @@ def f1_scores(results):
 
 
 def print_totals(results, rooms, label="room"):
-    print(f"{label:<15} {'videos':>6} {'falls':>5} {'TP':>4} {'FP':>4} {'FN':>4} "
+    w = max(15, len(label))
+    print(f"{label:<{w}} {'videos':>6} {'falls':>5} {'TP':>4} {'FP':>4} {'FN':>4} "
           f"{'precision':>9} {'recall':>7} {'F1':>6} {'|onset| fr':>10} {'RTF':>6}")
     for room in list(rooms) + ["all"]:
         rs = [r for r in results if room == "all" or r["room"] == room]
@@ -95,7 +96,7 @@ def print_totals(results, rooms, label="room"):
         onsets = [abs(r["onset"]) for r in rs if r["onset"] is not None]
         mean_onset = sum(onsets) / len(onsets) if onsets else float("nan")
         rtf = sum(r["rtf"] for r in rs) / len(rs)
-        print(f"{room:<15} {len(rs):>6} {tp + fn:>5} {tp:>4} {fp:>4} {fn:>4} {p:9.3f} {rec:7.3f} "
+        print(f"{room:<{w}} {len(rs):>6} {tp + fn:>5} {tp:>4} {fp:>4} {fn:>4} {p:9.3f} {rec:7.3f} "
               f"{f1:6.3f} {mean_onset:10.1f} {rtf:6.1f}")
 
 

@@ -14,6 +14,7 @@ import csv
 import os
 import pathlib
 import stat
+import string
 from collections import deque
 from dataclasses import dataclass
 
@@ -208,39 +209,75 @@ def _frame(value, row, name, base):
         raise InputError(f"row {row}: {name} must be a frame number, got {value!r}") from None
 
 
-def read_clip_csv(path, frame_base=0):
+CSV_FIELDS = ("video", "motion", "start", "end", "azimuth", "elevation", "action")
+
+
+def read_clip_csv(path, frame_base=0, columns=None, motions=None):
     """Labelled clips from a CSV file.
 
     Columns (header row required): ``video, motion, start, end`` and optionally
     ``azimuth, elevation, action``. ``video`` is relative to the CSV's folder
     unless absolute; ``start``/``end`` may be empty (the whole clip) and count
     from ``frame_base`` (1 for 1-based labels such as Le2i's).
+
+    Parameters
+    ----------
+    columns : dict of str, optional
+        Another layout: each field as a format string of the file's columns,
+        e.g. Le2i's ``labels.csv`` is read with ``{"video": "{room}/Videos/{video}",
+        "motion": "{label}", "start": "{fall_start_frame}", "end": "{fall_end_frame}"}``.
+    motions : collection of str, optional
+        Keep only rows of these motions (e.g. ``{"fall"}``).
     """
     path = pathlib.Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such CSV file")
+    layout = {f: "{" + f + "}" for f in CSV_FIELDS}
+    unknown = sorted(set(columns or {}) - set(CSV_FIELDS))
+    if unknown:
+        raise InputError(f"unknown CSV field(s) {', '.join(unknown)}; fields are "
+                         f"{', '.join(CSV_FIELDS)}")
+    layout.update(columns or {})
     with open(path, newline="") as fh:
         reader = csv.DictReader(fh)
-        missing = {"video", "motion", "start", "end"} - set(reader.fieldnames or ())
+        header = set(reader.fieldnames or ())
+        needed = {name for f in ("video", "motion", "start", "end")
+                  for name in _placeholders(layout[f])}
+        missing = needed - header
         if missing:
             raise InputError(f"{path}: missing column(s) {', '.join(sorted(missing))}")
+
+        def field(row, name):
+            keys = _placeholders(layout[name])
+            if any(k not in header for k in keys):
+                return ""  # an optional field the file does not have
+            return layout[name].format(**{k: row[k] or "" for k in keys}).strip()
+
         clips = []
         for row_no, row in enumerate(reader, start=2):
-            video = pathlib.Path(row["video"])
+            motion = field(row, "motion")
+            if motions is not None and motion not in motions:
+                continue
+            video = pathlib.Path(field(row, "video"))
             video = video if video.is_absolute() else path.parent / video
             view = ()
-            if (row.get("azimuth") or "").strip():
+            if field(row, "azimuth"):
                 try:
-                    view = ((float(row["azimuth"]), float(row.get("elevation") or 0.0)),)
+                    view = ((float(field(row, "azimuth")), float(field(row, "elevation") or 0.0)),)
                 except ValueError:
                     raise InputError(f"row {row_no}: azimuth/elevation must be degrees") from None
-            clips.append(FootageClip((str(video),), row["motion"].strip(),
-                                     _frame(row["start"], row_no, "start", frame_base),
-                                     _frame(row["end"], row_no, "end", frame_base), view,
-                                     (row.get("action") or "").strip()))
+            clips.append(FootageClip((str(video),), motion,
+                                     _frame(field(row, "start"), row_no, "start", frame_base),
+                                     _frame(field(row, "end"), row_no, "end", frame_base), view,
+                                     field(row, "action")))
     if not clips:
-        raise InputError(f"{path}: no rows")
+        raise InputError(f"{path}: no rows" + (f" of motion(s) {', '.join(sorted(motions))}"
+                                                if motions is not None else ""))
     return clips
+
+
+def _placeholders(fmt):
+    return [name for _, name, _, _ in string.Formatter().parse(fmt) if name]
 
 
 def list_takes(database):

@@ -13,7 +13,7 @@ from .errors import InputError
 from .motion_library import MOTION_IDS, build_clip
 from .rotations import matrix_to_quaternion, quaternion_to_matrix
 
-__all__ = ["warp_clip", "bake_segments"]
+__all__ = ["warp_clip", "library_clip", "bake_segments"]
 
 
 def warp_clip(deltas, root, n_out):
@@ -38,15 +38,24 @@ def warp_clip(deltas, root, n_out):
     return quaternion_to_matrix(qi), ri
 
 
-def bake_segments(segments, n_frames, first_frame=0):
+def library_clip(segment):
+    """The library clip of an accepted segment's motion, or None (the default resolver)."""
+    if segment.accepted and segment.motion in MOTION_IDS:
+        return build_clip(segment.motion)
+    return None
+
+
+def bake_segments(segments, n_frames, first_frame=0, clip_for=library_clip):
     """Avatar motion for frames ``first_frame .. first_frame + n_frames - 1``.
 
     Parameters
     ----------
     segments : sequence of Segment
-        From :class:`~.capture.CaptureAnalyzer`; motions that are not library
-        ids (``still``, ``unknown``, BVH-derived entries) hold the last pose.
+        From :class:`~.capture.CaptureAnalyzer`; segments without a clip
+        (``still``, ``unknown``, motions with no 3D action) hold the last pose.
     n_frames : int
+    clip_for : callable(Segment) -> MotionClip or None
+        The 3D motion to key for a segment (default: the library clip of its motion).
 
     Returns
     -------
@@ -66,8 +75,8 @@ def bake_segments(segments, n_frames, first_frame=0):
         b = min(seg.end_frame - first_frame, n_frames - 1)
         if b < a:
             continue
-        if seg.accepted and seg.motion in MOTION_IDS:
-            clip = build_clip(seg.motion)
+        clip = clip_for(seg)
+        if clip is not None:
             d, r = warp_clip(clip.deltas, clip.root, b - a + 1)
             r = r - [r[0, 0], r[0, 1], 0.0] + [carry[0], carry[1], 0.0]
             deltas[a:b + 1], root[a:b + 1] = d, r

@@ -2,6 +2,7 @@
 
 import hashlib
 import os
+import pathlib
 import shutil
 import stat
 
@@ -181,3 +182,60 @@ def test_bad_input_leaves_the_database_unchanged(blend, capture_db, jump_footage
     assert digest(db_path) == before
     assert cli.main(["add-footage", "--db", str(db_path), "--motion", "jump"]) == 2
     assert digest(db_path) == before
+
+
+def test_capture_keys_the_action_an_entry_names(blend, capture_db, jump_footage, tmp_path):
+    """A motion taught from footage with its own action: capture keys that action."""
+    bpy = blend
+    from eigenmotion.addon import avatar_build
+    from eigenmotion.addon.capture_keying import capture_onto
+    from eigenmotion.core.motion_library import build_clip
+
+    (teach, teach_plate, a, b), (test, test_plate, ta, tb) = jump_footage
+    db_path = tmp_path / "custom.sqlite"
+    shutil.copy(capture_db, db_path)
+    # "hop" is not a library motion: it is taught from the jump footage and keyed with the
+    # user's action "MyHop" — here the library's wave, so that it is easy to tell apart.
+    add_footage(db_path, [FootageClip((str(teach),), "hop", a, b, ((22.5, 15.0),), "MyHop")],
+                plate=teach_plate)
+    coll = bpy.data.collections.new("Character")
+    bpy.context.scene.collection.children.link(coll)
+    character = avatar_build.build_armature(coll)
+    wave = build_clip("wave_one_hand")
+    avatar_build.key_clip(character, "MyHop", wave.deltas, wave.root, wave.fps, {})
+    assert character.animation_data is None  # only the action exists; nothing plays it yet
+    _, segments, report = capture_onto(str(test), str(db_path), character.name, plate=test_plate)
+    assert any(s.motion == "hop" for s in segments), [(s.motion, s.start_frame) for s in segments]
+    assert "hop" in {k[0] for k in report["keyed"]}
+    hop = next(s for s in segments if s.motion == "hop")
+    scene = bpy.context.scene
+    # During the "hop" segment the right hand goes above the head (the wave), and the hips
+    # never leave the floor (no jump).
+    hands, hips = [], []
+    first, _ = report["frames"]
+    for f in range(hop.start_frame, hop.end_frame + 1):
+        scene.frame_set(first + f)
+        hands.append(character.pose.bones["Hand.R"].head.z - character.pose.bones["Head"].head.z)
+        hips.append(character.pose.bones["Hips"].head.z)
+    assert max(hands) > 0.05
+    assert max(hips) - min(hips) < 0.1
+    assert report["bone_map"] == "eigenmotion"  # the character is the Eigenmotion rig
+
+
+LE2I = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "le2i"
+
+
+@pytest.mark.skipif(not LE2I.is_dir(), reason=f"Le2i footage not found at {LE2I}")
+def test_le2i_labels_csv_is_read_with_a_column_layout():
+    layout = {"video": "{room}/Videos/{video}", "motion": "{label}",
+              "start": "{fall_start_frame}", "end": "{fall_end_frame}"}
+    clips = read_clip_csv(LE2I / "labels.csv", frame_base=1, columns=layout, motions={"fall"})
+    assert len(clips) == 37 and {c.motion for c in clips} == {"fall"}
+    first = clips[0]
+    assert first.videos == (str(LE2I / "Coffee_room_01" / "Videos" / "video (1).mp4"),)
+    assert (first.start, first.end) == (47, 79)  # 1-based 48-80
+    assert all(pathlib.Path(c.videos[0]).is_file() for c in clips)
+    with pytest.raises(InputError, match="unknown CSV field"):
+        read_clip_csv(LE2I / "labels.csv", columns={"label": "{label}"})
+    with pytest.raises(InputError, match=r"missing column\(s\) fall_begin"):
+        read_clip_csv(LE2I / "labels.csv", columns={**layout, "start": "{fall_begin}"})
