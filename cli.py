@@ -171,13 +171,24 @@ def footage_clips(args):
     return [FootageClip(tuple(args.videos), args.motion, start, end, views, args.action)]
 
 
+def _clip_progress():
+    """Print a line when a new clip starts, and when the refit begins."""
+    shown = set()
+
+    def show(step):
+        done, total = int(step[0]), step[1]
+        if done not in shown:
+            shown.add(done)
+            print(f"clip {done + 1}/{total}" if done < total else
+                  "refitting the eigenspace and the B-tree", flush=True)
+    return show
+
+
 def _cmd_add_footage(args):
     from .core.footage_entries import add_footage, list_takes
 
     db = add_footage(args.db, footage_clips(args), plate=_read_plate(args.plate),
-                     progress=None if args.quiet else
-                     (lambda step: print(f"clip {step[0] + 1}/{step[1]}" if step[0] < step[1]
-                                         else "refitting the eigenspace and the B-tree")))
+                     progress=None if args.quiet else _clip_progress())
     takes = list_takes(db)
     print(f"{args.db}: {len(db)} entries ({sum(t['entries'] for t in takes)} from footage in "
           f"{len(takes)} takes), {len(db.motions)} motions")

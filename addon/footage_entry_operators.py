@@ -53,7 +53,7 @@ class EIGENMOTION_OT_add_footage_entries(StepsOperatorMixin, bpy.types.Operator)
 
     def progress(self, context, step):
         done, total = step
-        self.set_status(context, f"clip {min(done + 1, total)}/{total} (Esc cancels)")
+        self.set_status(context, f"clip {min(int(done) + 1, total)}/{total} (Esc cancels)")
         return done / total if total else 0.0
 
     def set_status(self, context, text):

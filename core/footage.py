@@ -163,8 +163,28 @@ class RunningPlate:
         return self.plate
 
 
+CACHE_BYTES = 64 * 2 ** 20  # working frames kept between the two passes (~45 s at 160x120)
+
+
+def _first_pass(path, start, end, width, every, cache_bytes):
+    """Plate samples (every ``every``-th working frame) and, while they fit in
+    ``cache_bytes``, all working frames, so that a short clip is decoded once."""
+    samples, cache, size = [], [], 0
+    for i, frame in iter_frames(path, start, end):
+        small = _work(frame, width)
+        if (i - start) % every == 0:
+            samples.append(small)
+        if cache is not None:
+            size += small.nbytes
+            if size > cache_bytes:
+                cache = None  # a long clip: decode it again rather than hold it
+            else:
+                cache.append((i, small))
+    return samples, cache
+
+
 def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip",
-                bootstrap_seconds=4.0, bootstrap_samples=48):
+                bootstrap_seconds=4.0, bootstrap_samples=48, cache_bytes=CACHE_BYTES):
     """Stream (index, silhouette uint8) over a clip with a running plate.
 
     Parameters
@@ -179,14 +199,18 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
         Clean background image (any size); replaces the running median.
     bootstrap : {"clip", "head"}, default "clip"
         Where the running median starts from: the median of
-        ``bootstrap_samples`` frames spread over the whole range (a first,
-        decode-only pass; a person who sits still at the start but moves later
-        is not baked into the background), or of the first
-        ``bootstrap_seconds`` only (one pass, for live or very long footage).
+        ``bootstrap_samples`` frames spread over the whole range (a first
+        pass; a person who sits still at the start but moves later is not
+        baked into the background), or of the first ``bootstrap_seconds``
+        only (one pass, for live or very long footage).
     bootstrap_seconds : float
         Look-ahead of the "head" start.
     bootstrap_samples : int
-        Frames kept for the "clip" start (memory: this many working frames).
+        Frames kept for the "clip" start.
+    cache_bytes : int
+        The "clip" start keeps the working frames of its first pass up to this
+        many bytes (64 MiB: about 45 s at 160×120), so a clip that fits is
+        decoded once; a longer one is decoded twice. Memory is bounded either way.
     """
     info = open_footage(path)
     if plate is not None:
@@ -197,20 +221,23 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
     if bootstrap not in ("clip", "head"):
         raise InputError(f"bootstrap must be 'clip' or 'head', got {bootstrap!r}")
     running = RunningPlate(info.fps)
+    cache = None
     if bootstrap == "clip":
         last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
         every = max(1, (last - start + 1) // max(1, int(bootstrap_samples)))
         boot_end = start - 1  # the running update starts at once
-        running.bootstrap([_work(f, width) for _, f in iter_frames(path, start, end, every)])
+        samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
+        running.bootstrap(samples)
     else:
         boot_end = start + int(bootstrap_seconds * info.fps)
         if end is not None:
             boot_end = min(boot_end, end)
         running.bootstrap([_work(f, width) for _, f in iter_frames(path, start, boot_end,
                                                                    running.every)])
+    frames = cache if cache is not None else \
+        ((i, _work(f, width)) for i, f in iter_frames(path, start, end))
     ex = SilhouetteExtractor(running.plate)
-    for i, frame in iter_frames(path, start, end):
-        small = _work(frame, width)
+    for i, small in frames:
         ex.set_plate(running.update(i - start, small) if i > boot_end else running.plate)
         yield i, ex(small)
 
@@ -256,8 +283,8 @@ class SilhouetteExtractor:
         self.plate = plate
         p = plate.astype(np.float32)
         self._plate_f = p
-        self._plate_sum = cv2.transform(p, np.ones((1, 3), np.float32)) + 1.0
-        self._plate_chroma = p / self._plate_sum[..., None]
+        self._plate_sum = (cv2.transform(p, np.ones((1, 3), np.float32)) + 1.0).reshape(-1)
+        self._plate_chroma = p.reshape(-1, 3) / self._plate_sum[:, None]
 
     def __call__(self, frame):
         """Silhouette (uint8 0/255, plate shape) of the person in one BGR frame."""
@@ -267,31 +294,35 @@ class SilhouetteExtractor:
         f = small.astype(np.float32)
         d = f - self._plate_f
         fg = cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2
-        s = cv2.transform(f, np.ones((1, 3), np.float32)) + 1.0
-        ratio = s / self._plate_sum
-        chroma = cv2.transform(np.abs(f / s[..., None] - self._plate_chroma),
-                               np.ones((1, 3), np.float32))
+        # The shadow test only where the colour changed: a few percent of the frame.
+        changed = np.flatnonzero(fg)
+        px = f.reshape(-1, 3)[changed]
+        s = px.sum(axis=1) + 1.0
+        ratio = s / self._plate_sum[changed]
+        chroma = np.abs(px / s[:, None] - self._plate_chroma[changed]).sum(axis=1)
         shadow = (ratio > self.shadow_ratio[0]) & (ratio < self.shadow_ratio[1]) & \
             (chroma < self.chroma_tolerance)
-        mask = (fg & ~shadow).astype(np.uint8) * np.uint8(255)
+        mask = np.zeros(fg.size, np.uint8)
+        mask[changed[~shadow]] = 255
+        mask = mask.reshape(fg.shape)
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
         return self._person(mask)
 
     def _person(self, mask):
         n, labels, stats, centres = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        min_px = self.min_area * mask.size
-        blobs = [i for i in range(1, n) if stats[i, cv2.CC_STAT_AREA] >= min_px]
-        if not blobs:
+        areas = stats[1:, cv2.CC_STAT_AREA].astype(np.float64)
+        blobs = np.flatnonzero(areas >= self.min_area * mask.size)
+        if not blobs.size:
             self._last = None
             return np.zeros_like(mask)
-        if self._last is None:
-            best = max(blobs, key=lambda i: stats[i, cv2.CC_STAT_AREA])
-        else:
+        score = areas[blobs]
+        if self._last is not None:
             # Big and near where the person was: area discounted by distance moved.
             diag = float(np.hypot(*mask.shape))
-            best = max(blobs, key=lambda i: stats[i, cv2.CC_STAT_AREA] /
-                       (1.0 + 4.0 * np.linalg.norm(centres[i] - self._last) / diag))
+            moved = np.linalg.norm(centres[blobs + 1] - self._last, axis=1)
+            score = score / (1.0 + 4.0 * moved / diag)
+        best = int(blobs[np.argmax(score)]) + 1  # the first of equals, as max() picked
         self._last = centres[best]
         out = (labels == best).astype(np.uint8) * 255
         # Fill interior holes (a shirt the colour of the wall behind it).

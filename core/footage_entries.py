@@ -27,7 +27,8 @@ from .footage import open_footage, silhouettes
 from .motion_library import MOTION_IDS
 from .steps import drive
 
-__all__ = ["FootageClip", "footage_templates", "iter_add_footage", "add_footage",
+__all__ = ["FootageClip", "footage_templates", "iter_footage_templates", "iter_add_footage",
+           "add_footage",
            "read_clip_csv", "list_takes", "remove_takes"]
 
 ACTION_PREFIX = "EM_"  # library actions are EM_<motion id> (as the avatar build names them)
@@ -68,7 +69,15 @@ def _windows_in_range(analyzer, start, end, last):
 
 
 def footage_templates(video, database, start=None, end=None, plate=None):
-    """Templates of the capture windows of one labelled clip.
+    """Templates of the capture windows of one labelled clip (see :func:`iter_footage_templates`).
+    """
+    return drive(iter_footage_templates(video, database, start, end, plate))
+
+
+def iter_footage_templates(video, database, start=None, end=None, plate=None):
+    """Templates of the capture windows of one labelled clip, step by step.
+
+    Yields the fraction of the clip read (every 25 frames); returns the result.
 
     Parameters
     ----------
@@ -125,6 +134,8 @@ def footage_templates(video, database, start=None, end=None, plate=None):
                     continue  # this window shows nobody, or no motion
             if i >= stop:
                 break
+            if i % 25 == 0:
+                yield i / max(stop, 1)
     finally:
         stream.close()
     if not templates:
@@ -149,7 +160,8 @@ def _check_motion(clip, database):
 
 
 def iter_add_footage(database_path, clips, plate=None):
-    """Step by step (yields (clips done, clip count)); returns the saved MotionDatabase.
+    """Step by step (yields (clips done, clip count), fractional within a clip); returns
+    the saved MotionDatabase.
 
     Closing the generator early cancels: the file is untouched.
     """
@@ -171,8 +183,10 @@ def iter_add_footage(database_path, clips, plate=None):
             yield k, len(clips)
             views = clip.views or [(0.0, 0.0)] * len(clip.videos)
             action = clip.action or ACTION_PREFIX + clip.motion
-            for video, (az, el) in zip(clip.videos, views):
-                X, spans, fps = footage_templates(video, db, clip.start, clip.end, plate)
+            for v, (video, (az, el)) in enumerate(zip(clip.videos, views)):
+                part = iter_footage_templates(video, db, clip.start, clip.end, plate)
+                X, spans, fps = yield from _as_clips(part, k + v / len(clip.videos),
+                                                     1 / len(clip.videos), len(clips))
                 templates.append(X)
                 entries += [Entry(clip.motion, action, s, e, float(fps), float(az), float(el),
                                   origin="footage", source=str(video), take=take)
@@ -185,6 +199,19 @@ def iter_add_footage(database_path, clips, plate=None):
     new.save(database_path)
     new.path = str(database_path)
     return new
+
+
+def _as_clips(part, offset, scale, n_clips):
+    """Re-yield one video's read fraction as (clips done, clip count); return its result."""
+    try:
+        while True:
+            try:
+                fraction = next(part)
+            except StopIteration as done:
+                return done.value
+            yield offset + scale * fraction, n_clips
+    finally:
+        part.close()  # cancelled: stop decoding at once
 
 
 def add_footage(database_path, clips, plate=None, progress=None, should_cancel=None):

@@ -72,3 +72,12 @@ def test_real_room_silhouettes_follow_the_annotated_person(number):
             inside.append(m[max(0, y1 - 6):y2 + 6, max(0, x1 - 6):x2 + 6].sum() / m.sum())
     assert len(inside) > 0.9 * len(boxes)  # someone was found in nearly every annotated frame
     assert np.median(inside) > 0.85  # and it was the annotated person, not furniture
+
+
+def test_one_decode_when_the_clip_fits_and_two_when_it_does_not(tmp_path):
+    """The first pass's frame cache changes the cost, never the silhouettes."""
+    video = sitter_video(tmp_path / "sitter.avi")
+    cached = [m for _, m in silhouettes(str(video))]
+    decoded_twice = [m for _, m in silhouettes(str(video), cache_bytes=1000)]
+    assert len(cached) == len(decoded_twice) == 150
+    assert all((a == b).all() for a, b in zip(cached, decoded_twice))

@@ -176,8 +176,9 @@ def test_bad_input_leaves_the_database_unchanged(blend, capture_db, jump_footage
         os.chmod(db_path, stat.S_IRUSR | stat.S_IWUSR)
     # Cancelled half way: nothing written.
     steps = iter_add_footage(db_path, clip() * 2, plate=plate)
-    next(steps)
-    next(steps)
+    assert next(steps) == (0, 2)
+    done, total = next(steps)  # progress within the first clip, for the modal operator
+    assert total == 2 and 0.0 <= done < 1.0
     steps.close()
     assert digest(db_path) == before
     assert cli.main(["add-footage", "--db", str(db_path), "--motion", "jump"]) == 2
