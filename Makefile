@@ -49,7 +49,7 @@ demo: setup
 # Every benchmark prints its table and keeps it in build/bench/<name>.txt (Blender's own
 # log lines left out); `make bench` then pastes them all into README.md.
 BENCH_OUT := build/bench
-BENCH_LOG := grep --line-buffered -Ev '^[0-9]{2}:[0-9]{2}\.[0-9]{3} ' | tee
+BENCH_LOG := grep --line-buffered -Ev '^([0-9]{2}:[0-9]{2}\.[0-9]{3} |EGL Error)' | tee
 
 bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-footage
 	$(PY) -m tools.readme_bench

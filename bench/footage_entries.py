@@ -19,6 +19,10 @@ too.
 The Le2i camera looks down about 30°; its azimuth to the person is unknown,
 so entries record (0°, 30°). Fall events are scored as in ``bench-capture``.
 
+Finding (make bench-footage, in the README): entries from the same room's other
+videos help (fall+daily, video-out: F1 0.72 → 0.84); entries from the other
+room do not (0.63), and fall entries alone trade precision for recall.
+
 Usage: python -m bench.footage_entries [--db build/demo/library.sqlite]
 """
 

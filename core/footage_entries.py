@@ -3,8 +3,8 @@
 A labelled clip (a video, or a frame range of it) goes through exactly the
 capture path — the same silhouettes, the same windows (lengths, stride and
 frame step of :class:`~.capture.CaptureAnalyzer`) and the database's own
-template parameters — and every window that ends inside the labelled range
-becomes an entry of the given motion, linked to the 3D action that capture
+template parameters — and every window whose recent half holds the labelled
+range becomes an entry of the given motion, linked to the 3D action that capture
 keys for it. Several synchronised videos of one performance are several views
 of one *take*. The eigenspace is refit over all templates (avatar and footage)
 and the index rebuilt; the file is replaced atomically, or not at all.
@@ -61,7 +61,10 @@ class FootageClip:
 
 
 def _windows_in_range(analyzer, start, end, last):
-    """(window start, window end) of the capture windows that end inside the labelled range."""
+    """(window start, window end) of the capture windows whose recent half holds the labelled
+    range: every window length, ending every stride from ``start`` to ``end``, each end
+    shifted by half the shortest window (recency weighting makes a template mostly about
+    its last frames)."""
     half = analyzer.lengths[0] // 2
     ends = list(range(start + half, end + half + 1, analyzer.stride)) or [end]
     ends = sorted({min(e, last) for e in ends})
