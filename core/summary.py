@@ -46,6 +46,12 @@ def summarise_database(path):
         }
 
 
+def _mode(t):
+    if t["mode"] == "both":
+        return f"motion beside posture ({100 * t['pose_weight']:.0f}% posture)"
+    return t["mode"]
+
+
 def format_summary(summary):
     """Human-readable lines of a :func:`summarise_database` result."""
     t = summary["template"]
@@ -58,7 +64,7 @@ def format_summary(summary):
         f"  motions: {motions}",
         f"  eigenspace: {summary['n_components']} components, "
         f"{100 * summary['explained_variance']:.1f}% of the variance",
-        f"  template: {t['size']}x{t['size']}, {t['mode']}, step {t['step']}, "
+        f"  template: {t['size']}x{t['size']} {_mode(t)}, step {t['step']}, "
         f"filter {t['filter'] or 'none'}",
         f"  B-tree key: {summary['index']['n_digits']} digits x "
         f"{summary['index']['n_sections']} sections",
