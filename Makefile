@@ -24,7 +24,7 @@ test: setup
 SMOKE := tests/test_addon.py tests/test_keying.py tests/test_extension_install.py \
 	tests/test_database_build.py::test_operator_and_cli_build_identical_databases \
 	tests/test_capture.py::test_pick_up_footage_is_captured_as_pick_up \
-	tests/test_footage_entries.py::test_cli_and_operator_add_the_same_entries
+	tests/test_footage_entries.py::test_cli_and_operator_add_the_same_entries tests/test_panels.py
 
 .venv-%/.installed: requirements-%.txt
 	test -x .venv-$*/bin/python || $(PYTHON) -m venv .venv-$*
