@@ -10,13 +10,12 @@ import bpy
 import numpy as np
 
 from ..core import body, rig
-from ..core.motion_library import MOTION_IDS, build_clip
+from ..core.motion_library import ACTION_PREFIX, MOTION_IDS, build_clip
 from ..core.rotations import matrix_to_quaternion
 
 ARMATURE_NAME = "EM_Avatar"
 BODY_NAME = "EM_AvatarBody"
 COLLECTION_NAME = "Eigenmotion Avatar"
-ACTION_PREFIX = "EM_"
 METABALL_RESOLUTION = 0.02
 
 

@@ -34,8 +34,8 @@ import cv2
 import numpy as np
 
 from bench.capture import LE2I, evaluate, print_totals
-from eigenmotion.core import Entry, InputError, MotionDatabase
-from eigenmotion.core.footage_entries import footage_templates
+from eigenmotion.core import InputError, MotionDatabase
+from eigenmotion.core.footage_entries import footage_templates, window_entries
 from tools.package_alias import ROOT
 
 DAILY_EVERY = 4
@@ -43,8 +43,7 @@ DAILY_EVERY = 4
 
 def _entries(video, db, motion, a, b, take):
     X, spans, fps = footage_templates(str(video), db, a, b)
-    return X, [Entry(motion, "EM_fall" if motion == "fall" else "", s, e, fps, 0.0, 30.0,
-                     origin="footage", source=str(video), take=take) for s, e in spans]
+    return X, window_entries(motion, spans, fps, (0.0, 30.0), video, take)
 
 
 def labelled_entries(rows, db):

@@ -24,15 +24,11 @@ from .capture import CaptureAnalyzer
 from .database import Entry, MotionDatabase
 from .errors import DatabaseError, InputError, StillMotionError
 from .footage import open_footage, silhouettes
-from .motion_library import MOTION_IDS
+from .motion_library import ACTION_PREFIX, MOTION_IDS
 from .steps import drive
 
-__all__ = ["FootageClip", "footage_templates", "iter_footage_templates", "iter_add_footage",
-           "add_footage",
-           "read_clip_csv", "list_takes", "remove_takes"]
-
-ACTION_PREFIX = "EM_"  # library actions are EM_<motion id> (as the avatar build names them)
-
+__all__ = ["FootageClip", "footage_templates", "iter_footage_templates", "window_entries",
+           "iter_add_footage", "add_footage", "read_clip_csv", "list_takes", "remove_takes"]
 
 @dataclass(frozen=True)
 class FootageClip:
@@ -146,6 +142,14 @@ def iter_footage_templates(video, database, start=None, end=None, plate=None):
     return np.stack(templates).astype(np.float32), kept, info.fps
 
 
+def window_entries(motion, spans, fps, view, source, take, action=""):
+    """The database entries of one video's windows (``spans`` from :func:`footage_templates`),
+    linked to ``action`` (default: the library action ``EM_<motion>``)."""
+    az, el = view
+    return [Entry(motion, action or ACTION_PREFIX + motion, s, e, float(fps), float(az),
+                  float(el), origin="footage", source=str(source), take=take) for s, e in spans]
+
+
 def _check_writable(path):
     # The mode bits too: os.access says yes to root even for a file marked read-only.
     path = pathlib.Path(path)
@@ -185,15 +189,13 @@ def iter_add_footage(database_path, clips, plate=None):
         for k, clip in enumerate(clips):
             yield k, len(clips)
             views = clip.views or [(0.0, 0.0)] * len(clip.videos)
-            action = clip.action or ACTION_PREFIX + clip.motion
-            for v, (video, (az, el)) in enumerate(zip(clip.videos, views)):
+            for v, (video, view) in enumerate(zip(clip.videos, views)):
                 part = iter_footage_templates(video, db, clip.start, clip.end, plate)
                 X, spans, fps = yield from _as_clips(part, k + v / len(clip.videos),
                                                      1 / len(clip.videos), len(clips))
                 templates.append(X)
-                entries += [Entry(clip.motion, action, s, e, float(fps), float(az), float(el),
-                                  origin="footage", source=str(video), take=take)
-                            for s, e in spans]
+                entries += window_entries(clip.motion, spans, fps, view, video, take,
+                                          clip.action)
             take += 1
         yield len(clips), len(clips)
         new = db.with_entries(np.concatenate(templates), entries, db.template.get_params())

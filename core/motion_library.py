@@ -18,9 +18,10 @@ from . import rig
 from .errors import InputError
 from .posing import compose, flat_foot_ankle, interpolate_keys, solve_root
 
-__all__ = ["FPS", "MOTION_IDS", "MotionSpec", "MotionClip", "build_clip", "motion_spec"]
+__all__ = ["FPS", "ACTION_PREFIX", "MOTION_IDS", "MotionSpec", "MotionClip", "build_clip", "motion_spec"]
 
 FPS = 30.0
+ACTION_PREFIX = "EM_"  # the library's 3D actions are EM_<motion id>
 
 
 @dataclass(frozen=True)
