@@ -131,14 +131,9 @@ def _frames(text):
 
 
 def _read_plate(path):
-    if not path:
-        return None
-    import cv2
+    from .core.footage import read_plate
 
-    plate = cv2.imread(path, cv2.IMREAD_COLOR)
-    if plate is None:
-        raise InputError(f"{path}: cannot read the background plate image")
-    return plate
+    return read_plate(path) if path else None
 
 
 def _pair(text):

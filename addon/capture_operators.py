@@ -5,6 +5,7 @@ import pathlib
 import bpy
 
 from ..core.errors import EigenmotionError, InputError
+from ..core.footage import read_plate
 from . import capture_keying, preferences
 from .bone_map_operators import settings_map
 from .modal import StepsOperatorMixin
@@ -30,13 +31,8 @@ def _inputs(context):
                          f"Build Database writes one there)")
     if s.target is None:
         raise InputError("Choose the character armature to key")
-    plate = None
-    if s.plate_path:
-        import cv2
-
-        plate = cv2.imread(bpy.path.abspath(s.plate_path), cv2.IMREAD_COLOR)
-        if plate is None:
-            raise InputError(f"{s.plate_path}: cannot read the background plate image")
+    plate = read_plate(bpy.path.abspath(s.plate_path), shown=s.plate_path) \
+        if s.plate_path else None
     end = None if s.footage_end < 0 else s.footage_end
     return {"video": video,
             "database": database, "armature": s.target.name,

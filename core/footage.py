@@ -20,8 +20,8 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["FootageInfo", "open_footage", "iter_frames", "RunningPlate", "SilhouetteExtractor",
-           "silhouettes"]
+__all__ = ["FootageInfo", "open_footage", "iter_frames", "read_plate", "RunningPlate",
+           "SilhouetteExtractor", "silhouettes"]
 
 _IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".exr", ".webp"}
 
@@ -113,6 +113,14 @@ def iter_frames(path, start=0, end=None, every=1):
             i += 1
     finally:
         cap.release()
+
+
+def read_plate(path, shown=None):
+    """A clean background image (BGR uint8); ``shown`` names it in the error (default: path)."""
+    plate = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if plate is None:
+        raise InputError(f"{shown or path}: cannot read the background plate image")
+    return plate
 
 
 def _work(frame, width):

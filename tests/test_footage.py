@@ -81,3 +81,17 @@ def test_one_decode_when_the_clip_fits_and_two_when_it_does_not(tmp_path):
     decoded_twice = [m for _, m in silhouettes(str(video), cache_bytes=1000)]
     assert len(cached) == len(decoded_twice) == 150
     assert all((a == b).all() for a, b in zip(cached, decoded_twice))
+
+
+def test_unreadable_plate_is_named(tmp_path):
+    from eigenmotion import cli
+    from eigenmotion.core.footage import read_plate
+
+    junk = tmp_path / "plate.png"
+    junk.write_bytes(b"not a picture")
+    with pytest.raises(InputError, match=r"plate.png: cannot read the background plate image"):
+        read_plate(junk)
+    with pytest.raises(InputError, match=r"^//plate.png: cannot read the background plate image"):
+        read_plate(junk, shown="//plate.png")
+    video = sitter_video(tmp_path / "sitter.avi", n=20, still=5)
+    assert cli.main(["capture", str(video), "--db", "unused.sqlite", "--plate", str(junk)]) == 2
