@@ -43,7 +43,7 @@ def build_options(args):
     """:class:`BuildOptions` from parsed ``build`` arguments (shared with the operator's test)."""
     from .addon.database_build import BuildOptions
 
-    template = {"size": args.size, "step": args.step,
+    template = {"size": args.size, "step": args.step, "phases": args.phases,
                 "filter": None if args.filter == "none" else args.filter}
     components = int(args.components) if args.components >= 1 else args.components
     return BuildOptions(
@@ -260,6 +260,8 @@ def build_parser():
     b.add_argument("--resolution", type=int, default=160, help="silhouette size in pixels (square)")
     b.add_argument("--size", type=int, default=48, help="template size")
     b.add_argument("--step", type=int, default=2, help="frame step of the difference images")
+    b.add_argument("--phases", type=int, default=2,
+                   help="parts of a clip overlaid separately, side by side (1 = one overlay)")
     b.add_argument("--filter", choices=("none", "log", "sobel"), default="none", help="template filter")
     b.add_argument("--components", type=float, default=0.95,
                    help="eigenspace: explained-variance fraction (< 1) or component count (>= 1)")

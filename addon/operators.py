@@ -29,6 +29,7 @@ def build_options_from_settings(settings):
         distance=settings.ring_distance, lens=settings.ring_lens,
         resolution=settings.silhouette_resolution,
         template={"size": settings.template_size, "step": settings.template_step,
+                  "phases": settings.template_phases,
                   "filter": None if settings.template_filter == "none" else settings.template_filter})
 
 

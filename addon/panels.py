@@ -111,6 +111,7 @@ class EIGENMOTION_PT_build(_EigenmotionPanel, bpy.types.Panel):
         col = layout.column(heading="Template")
         col.prop(settings, "template_size")
         col.prop(settings, "template_step")
+        col.prop(settings, "template_phases")
         col.prop(settings, "template_filter")
 
 

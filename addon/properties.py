@@ -135,6 +135,9 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
                                description="Side of the motion template image")
     template_step: IntProperty(name="Frame Step", default=2, min=1, max=6,
                                description="Difference images compare frames t and t + step")
+    template_phases: IntProperty(name="Phases", default=2, min=1, max=8,
+                                 description="Parts of a clip overlaid separately and placed "
+                                             "side by side (1 = one overlay, as in the patent)")
     template_filter: EnumProperty(
         name="Filter", default="none",
         items=[("none", "None", "No edge filter"), ("log", "LoG", "Laplacian of Gaussian"),

@@ -5,9 +5,10 @@ elevations is built at each template size; held-out clips from random
 azimuths, another elevation, another size and position, with ragged outlines,
 are matched against it. Columns: top-1 accuracy, milliseconds per template
 (24 frames of 240×320), the eigenspace dimension kept (95 % variance), and
-ring views whose motion is too small to register at that size ("still").
+ring views whose motion is too small to register at that size ("still"), for
+each template mode and number of phases.
 
-Usage: python -m bench.template [--sizes 16 32 64 128 256] [--trials 12]
+Usage: python -m bench.template [--sizes 16 32 64 128 256] [--trials 12] [--phases 2 1]
 """
 
 import argparse
@@ -19,7 +20,7 @@ from eigenmotion.core import Entry, Matcher, MotionTemplate, StillMotionError, b
 from eigenmotion.core.synthetic import MOTIONS, render_clip
 
 
-def run(sizes, trials, seed, weighting="recency", mode="both"):
+def run(sizes, trials, seed, weighting="recency", mode="both", phases=2):
     ring = [(m, az, el, render_clip(m, 24, az, el))
             for m in MOTIONS for az in range(0, 360, 45) for el in (0.0, 30.0)]
     rng = np.random.default_rng(seed)
@@ -28,7 +29,7 @@ def run(sizes, trials, seed, weighting="recency", mode="both"):
                 for m in MOTIONS for _ in range(trials)]
     rows = []
     for size in sizes:
-        mt = MotionTemplate(size=size, weighting=weighting, mode=mode)
+        mt = MotionTemplate(size=size, weighting=weighting, mode=mode, phases=phases)
         t0 = time.perf_counter()
         X, entries = [], []
         for m, az, el, clip in ring:
@@ -55,15 +56,19 @@ def main(argv=None):
     parser.add_argument("--weighting", choices=("recency", "uniform"), default="recency")
     parser.add_argument("--modes", nargs="+", choices=("difference", "overlay", "both"),
                         default=["both", "difference"], help="template modes to compare")
+    parser.add_argument("--phases", type=int, nargs="+", default=[2, 1],
+                        help="phases to compare (1 = the patent's single overlay)")
     args = parser.parse_args(argv)
     print(f"{len(MOTIONS)} motions, 16 ring views, {args.trials} held-out clips per motion, "
           f"{args.weighting} weighting")
-    print(f"{'mode':>10} {'size':>5} {'top-1':>7} {'ms/template':>12} {'k (95%)':>8} "
-          f"{'still views':>12}")
-    print("-" * 59)
+    print(f"{'mode':>10} {'phases':>6} {'size':>5} {'top-1':>7} {'ms/template':>12} "
+          f"{'k (95%)':>8} {'still views':>12}")
+    print("-" * 66)
     for mode in args.modes:
-        for size, acc, ms, k, lost in run(args.sizes, args.trials, args.seed, args.weighting, mode):
-            print(f"{mode:>10} {size:>5} {acc:7.3f} {ms:12.2f} {k:>8} {lost:>12}")
+        for phases in args.phases:
+            for size, acc, ms, k, lost in run(args.sizes, args.trials, args.seed, args.weighting,
+                                              mode, phases):
+                print(f"{mode:>10} {phases:>6} {size:>5} {acc:7.3f} {ms:12.2f} {k:>8} {lost:>12}")
 
 
 if __name__ == "__main__":

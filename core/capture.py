@@ -219,7 +219,7 @@ class CaptureAnalyzer:
         return runs
 
 
-THUMB = 24  # height of the stored template thumbnails: 576 bytes a window (1152 for "both")
+THUMB = 24  # height of the stored template thumbnails: 576 bytes a window per block (4 by default)
 
 
 def _thumbnail(vector, template):
@@ -236,7 +236,7 @@ def _thumbnail(vector, template):
 def preview(segment, database, size=96):
     """Stacked uint8 image: the segment's footage template on top, the matched database
     entry's template (reconstructed from the eigenspace) below; ``size`` pixels high each,
-    as wide as the template's aspect ("both": motion left, posture right)."""
+    as wide as the template's aspect ("both": the motion phases left, the posture phases right)."""
     import cv2
 
     h, w = database.template.shape

@@ -10,8 +10,8 @@ Layout (schema version :data:`SCHEMA_VERSION`)::
 
 ``arrays`` holds the eigenspace (mean, basis, variances; float32), the
 quantiser (section origins and widths; float64) and every entry's template
-(float16, ``n_features`` × 2 bytes an entry: 9 KB with the default 48 × 96
-template, 2.9 MB for the default library), kept so that entries can be added
+(float16, ``n_features`` × 2 bytes an entry: 18 KB with the default 48 × 192
+template, 5.8 MB for the default library), kept so that entries can be added
 (footage) or removed and the eigenspace refit over all of them. ``points``
 shares its ids with ``entries`` and is the B-tree of :mod:`.index`. There is no pickle: every
 value is JSON text, an integer, a float or a raw little-endian array.
@@ -323,7 +323,8 @@ class MotionDatabase:
         index.load(conn, "points", quantiser, eigenspace.n_components_)
         if index.ntotal != len(entries) or not entries:
             raise DatabaseError(f"{path}: {len(entries)} entries but {index.ntotal} indexed points")
-        template = MotionTemplate(**meta["template"])
+        # Files saved before templates had phases were made with one overlay.
+        template = MotionTemplate(**{"phases": 1, **meta["template"]})
         templates = arrays.get("templates")
         if templates is not None and templates.shape != (len(entries), template.n_features):
             raise DatabaseError(f"{path}: stored templates have shape {templates.shape}, expected "

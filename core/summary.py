@@ -65,7 +65,7 @@ def format_summary(summary):
         f"  eigenspace: {summary['n_components']} components, "
         f"{100 * summary['explained_variance']:.1f}% of the variance",
         f"  template: {t['size']}x{t['size']} {_mode(t)}, step {t['step']}, "
-        f"filter {t['filter'] or 'none'}",
+        f"{t['phases']} phase{'s' if t['phases'] != 1 else ''}, filter {t['filter'] or 'none'}",
         f"  B-tree key: {summary['index']['n_digits']} digits x "
         f"{summary['index']['n_sections']} sections",
         f"  threshold: {threshold}",

@@ -17,6 +17,16 @@ A clip of binary silhouettes ``(T, H, W)`` becomes a single float32 image:
 ``weighting="recency"`` weights later frames more, as in a motion history
 image, so that the template also encodes the direction of the motion.
 
+``phases=2`` (the default) overlays the first and the second half of the clip
+separately and puts the two images side by side (motion: first half, second
+half; posture likewise), so the template also says *when* the figure moved
+and what it looked like before and after. One overlay of a whole window
+cannot: a walk that ends in a fall, and a walk across the room, leave the same
+smear of changed pixels, while their halves (upright strides, then a body
+going down and lying) do not. On the Le2i footage this took the fall F1 from
+0.72 to 0.86 (``bench/capture.py``); see ``bench/template.py`` for the
+synthetic views.
+
 Every frame is first cropped to the figure's bounding box over the whole clip
 (with a margin, keeping the aspect ratio) and resized to ``size × size``, so
 the template does not depend on where the person stands in the frame or how
@@ -102,9 +112,15 @@ class MotionTemplate:
         both side by side (the default: see the module docstring).
     pose_weight : float, default 0.2
         With ``mode="both"``, the share of the template's energy given to the
-        silhouette overlay (each half is normalised, then weighted by
-        ``sqrt(1 - pose_weight)`` and ``sqrt(pose_weight)``): motion stays the
-        main cue, posture breaks its ties.
+        silhouette overlay (the motion block and the posture block are each
+        normalised, then weighted by ``sqrt(1 - pose_weight)`` and
+        ``sqrt(pose_weight)``): motion stays the main cue, posture breaks its
+        ties.
+    phases : int, default 2
+        Consecutive parts of the clip overlaid separately and placed side by
+        side, each weighted by recency within its part (see the module
+        docstring). 1 is the patent's single overlay (and what a database
+        saved without this parameter used).
     weighting : {"uniform", "recency"}, default "recency"
         Weights rising linearly with time (motion history), or equal weights.
         A uniform overlay of differences is the same forwards and backwards,
@@ -136,13 +152,14 @@ class MotionTemplate:
         chosen with ``bench/template.py`` and the outline-jitter test.
     """
 
-    def __init__(self, size=48, step=2, mode="both", pose_weight=0.2, weighting="recency",
-                 margin=0.1, filter=None, filter_sigma=1.0, min_motion=0.003,
-                 change_threshold=0.12, smoothing=0.8):
+    def __init__(self, size=48, step=2, mode="both", pose_weight=0.2, phases=2,
+                 weighting="recency", margin=0.1, filter=None, filter_sigma=1.0,
+                 min_motion=0.003, change_threshold=0.12, smoothing=0.8):
         self.size = size
         self.step = step
         self.mode = mode
         self.pose_weight = pose_weight
+        self.phases = phases
         self.weighting = weighting
         self.margin = margin
         self.filter = filter
@@ -156,6 +173,9 @@ class MotionTemplate:
     def _validate_params(self):
         check_positive_int(self.size, "size", minimum=4)
         check_positive_int(self.step, "step")
+        check_positive_int(self.phases, "phases")
+        if self.phases > 8:
+            raise InputError(f"phases must be at most 8, got {self.phases}")
         if self.mode not in _MODES:
             raise InputError(f"mode must be one of {_MODES}, got {self.mode!r}")
         if not 0.0 < float(self.pose_weight) < 1.0:
@@ -179,7 +199,7 @@ class MotionTemplate:
         """Return the constructor parameters as a JSON-friendly dict."""
         return {
             "size": int(self.size), "step": int(self.step), "mode": self.mode,
-            "pose_weight": float(self.pose_weight),
+            "pose_weight": float(self.pose_weight), "phases": int(self.phases),
             "weighting": self.weighting, "margin": float(self.margin),
             "filter": self.filter, "filter_sigma": float(self.filter_sigma),
             "min_motion": float(self.min_motion),
@@ -189,12 +209,13 @@ class MotionTemplate:
 
     @property
     def shape(self):
-        """Shape of the template image: ``(size, size)``, or ``(size, 2 * size)`` for "both"."""
-        return (self.size, 2 * self.size) if self.mode == "both" else (self.size, self.size)
+        """Shape of the template image: ``(size, phases * size)``, twice as wide for "both"."""
+        blocks = 2 * self.phases if self.mode == "both" else self.phases
+        return (self.size, blocks * self.size)
 
     @property
     def n_features(self):
-        """Length of a template vector: ``size * size`` (twice that for "both")."""
+        """Length of a template vector: ``size * size`` per phase (twice that for "both")."""
         return self.shape[0] * self.shape[1]
 
     @property
@@ -278,28 +299,45 @@ class MotionTemplate:
         if self._is_still(frames):
             return None
         if self.mode == "difference":
-            return self._overlay(self._changes(frames))
+            return self._phased(frames, motion=True)
         if self.mode == "overlay":
-            return self._overlay(frames)
-        motion, pose = self._overlay(self._changes(frames)), self._overlay(frames)
+            return self._phased(frames, motion=False)
+        motion, pose = self._phased(frames, motion=True), self._phased(frames, motion=False)
         if motion is None or pose is None:
             return None
         w = float(self.pose_weight)
         return np.concatenate([np.float32(np.sqrt(1.0 - w)) * motion,
                                np.float32(np.sqrt(w)) * pose], axis=1)
 
-    def _overlay(self, layers):
-        """Weighted sum of (n, S, S) layers, filtered, unit norm; None if it is empty."""
-        n = layers.shape[0]
-        if self.weighting == "recency":
-            weights = np.arange(1, n + 1, dtype=np.float32) / n
-        else:
-            weights = np.ones(n, dtype=np.float32)
-        img = self._filtered(np.tensordot(weights, layers, axes=1).astype(np.float32))
+    def _phased(self, frames, motion):
+        """The phases' overlays side by side, (S, phases·S), unit norm; None if empty.
+
+        Phase *p* holds frames ``[a, b)`` of the clip, and for motion the
+        differences whose later frame is in ``[a, b)``, so the phases split
+        the differences without overlap or gaps.
+        """
+        n = frames.shape[0]
+        bounds = np.linspace(0, n, self.phases + 1).round().astype(int)
+        # Difference j compares frames j and j + step: it belongs to the phase of j + step.
+        layers, shift = (self._changes(frames), self.step) if motion else (frames, 0)
+        images = [self._overlay(layers[max(0, a - shift):max(0, b - shift)])
+                  for a, b in zip(bounds[:-1], bounds[1:])]
+        img = np.concatenate(images, axis=1)
         norm = float(np.linalg.norm(img))
         if not norm > 0.0:
             return None
         return (img / norm).astype(np.float32)
+
+    def _overlay(self, layers):
+        """Weighted sum of (n, S, S) layers, filtered (not normalised); zeros if n = 0."""
+        n = layers.shape[0]
+        if n == 0:
+            return np.zeros((self.size, self.size), dtype=np.float32)
+        if self.weighting == "recency":
+            weights = np.arange(1, n + 1, dtype=np.float32) / n
+        else:
+            weights = np.ones(n, dtype=np.float32)
+        return self._filtered(np.tensordot(weights, layers, axes=1).astype(np.float32))
 
     def _changes(self, frames):
         """Difference images with the unchanged parts removed, (T - step, S, S).

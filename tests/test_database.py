@@ -1,3 +1,4 @@
+import json
 import sqlite3
 
 import numpy as np
@@ -36,6 +37,29 @@ def test_round_trip_keeps_everything(db, saved, synthetic_db_inputs):
             np.testing.assert_array_equal(a, b)
         assert back.motions == sorted({e.motion for e in entries})
         assert "112 entries" in repr(back)
+
+
+def test_a_file_saved_before_phases_loads_with_one_overlay(tmp_path):
+    # Databases written before templates had phases hold no "phases" parameter; their
+    # templates were single overlays, and footage must be compressed the same way.
+    from eigenmotion.core import MotionTemplate
+    from eigenmotion.core.synthetic import MOTIONS, render_clip
+
+    mt = MotionTemplate(size=24, phases=1)
+    clips = {m: render_clip(m, 12, 30.0, 0.0, shape=(90, 120)) for m in MOTIONS[:3]}
+    X = np.stack([mt.transform(c) for c in clips.values()])
+    entries = [Entry(m, m, 1, 12, 24.0, 30.0, 0.0) for m in clips]
+    path = build_database(X, entries, template=mt).save(tmp_path / "old.sqlite")
+    conn = sqlite3.connect(path)
+    params = json.loads(conn.execute("SELECT value FROM meta WHERE name='template'").fetchone()[0])
+    del params["phases"]
+    conn.execute("UPDATE meta SET value = ? WHERE name = 'template'", (json.dumps(params),))
+    conn.commit()
+    conn.close()
+    with MotionDatabase.load(path) as back:
+        assert back.template.get_params() == mt.get_params()
+        motion = MOTIONS[1]
+        assert back.template.transform(clips[motion]) == pytest.approx(X[1], abs=1e-6)
 
 
 def test_file_layout_is_plain_sqlite_without_pickle(saved):
@@ -130,7 +154,7 @@ def test_build_input_checks(synthetic_db_inputs):
     mt, X, entries = synthetic_db_inputs
     with pytest.raises(InputError, match="112 templates but 3 entries"):
         build_database(X, entries[:3], template=mt)
-    with pytest.raises(InputError, match="templates has 2048 features, expected 4608"):
+    with pytest.raises(InputError, match="templates has 4096 features, expected 9216"):
         build_database(X, entries)
     with pytest.raises(InputError, match="entries must be Entry objects"):
         build_database(X, ["walk"] * len(X), template=mt)

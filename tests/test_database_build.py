@@ -123,6 +123,7 @@ def test_operator_and_cli_build_identical_databases(blend, tmp_path):
     assert s.build_status.startswith("24 entries, 3 motions, 8 views")
     with MotionDatabase.load(tmp_path / "cli.sqlite") as a, MotionDatabase.load(tmp_path / "op.sqlite") as b:
         assert a.entries == b.entries and len(a) == 24
+        assert a.template.get_params() == b.template.get_params() and a.template.phases == 2
         np.testing.assert_array_equal(a.coordinates(), b.coordinates())
         np.testing.assert_array_equal(a.eigenspace.components_, b.eigenspace.components_)
         assert {e.motion for e in a.entries} == {"walk", "fall", "cover_head"}

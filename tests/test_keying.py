@@ -143,12 +143,12 @@ def test_capture_operator_stores_segments_and_rekeys_overrides(blend, capture_db
     assert bpy.ops.eigenmotion.capture_footage() == {"FINISHED"}
     assert len(s.segments) >= 1 and "keyed onto" in s.capture_status
     # A preview per segment: footage template above the matched database template, each
-    # motion (left) beside posture (right).
+    # motion (left: first half, second half of the window) beside posture (right).
     image = bpy.data.images["EM_preview_00"]
-    assert tuple(image.size) == (192, 192)
-    px = np.array(image.pixels[:]).reshape(192, 192, 4)[..., 0]
+    assert tuple(image.size) == (384, 192)
+    px = np.array(image.pixels[:]).reshape(192, 384, 4)[..., 0]
     for half in (px[:96], px[96:]):
-        assert half[:, :96].max() > 0.5 and half[:, 96:].max() > 0.5
+        assert half[:, :192].max() > 0.5 and half[:, 192:].max() > 0.5
     assert len([i for i in bpy.data.images if i.name.startswith("EM_preview_")]) == len(s.segments)
     # The same footage as a Blender Movie Clip.
     from eigenmotion.addon.capture_operators import footage_path

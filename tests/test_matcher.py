@@ -91,7 +91,7 @@ def test_calibrate_threshold():
 
 
 def test_bad_matcher_input(known_db):
-    with pytest.raises(InputError, match="X has 5 features, expected 2048"):
+    with pytest.raises(InputError, match="X has 5 features, expected 4096"):
         Matcher(known_db).match(np.zeros(5))
     with pytest.raises(InputError, match="mode must be 'exact' or 'approximate'"):
         Matcher(known_db, mode="cell").match(np.zeros(1024))

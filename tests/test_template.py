@@ -18,10 +18,11 @@ def cosine(a, b):
     return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
 
 
-@pytest.mark.parametrize("mode, shape", [("difference", (48, 48)), ("overlay", (48, 48)),
-                                         ("both", (48, 96))])
-def test_output_is_unit_norm_float32_raster(mode, shape):
-    mt = MotionTemplate(size=48, mode=mode)
+@pytest.mark.parametrize("mode, phases, shape", [
+    ("difference", 2, (48, 96)), ("overlay", 2, (48, 96)), ("both", 2, (48, 192)),
+    ("difference", 1, (48, 48)), ("both", 1, (48, 96)), ("both", 3, (48, 288))])
+def test_output_is_unit_norm_float32_raster(mode, phases, shape):
+    mt = MotionTemplate(size=48, mode=mode, phases=phases)
     v = mt.transform(render_clip("wave", 16))
     assert v.shape == (shape[0] * shape[1],) == (mt.n_features,) and v.dtype == np.float32
     assert np.isfinite(v).all()
@@ -34,9 +35,9 @@ def test_both_is_motion_beside_posture():
     both = MotionTemplate(size=32, pose_weight=0.3).image(clip)
     motion = MotionTemplate(size=32, mode="difference").image(clip)
     posture = MotionTemplate(size=32, mode="overlay").image(clip)
-    np.testing.assert_allclose(both[:, :32], np.sqrt(0.7) * motion, atol=1e-6)
-    np.testing.assert_allclose(both[:, 32:], np.sqrt(0.3) * posture, atol=1e-6)
-    assert MotionTemplate().mode == "both"  # the default
+    np.testing.assert_allclose(both[:, :64], np.sqrt(0.7) * motion, atol=1e-6)
+    np.testing.assert_allclose(both[:, 64:], np.sqrt(0.3) * posture, atol=1e-6)
+    assert MotionTemplate().mode == "both" and MotionTemplate().phases == 2  # the defaults
     # The same motion by a figure of another posture (static pixels added inside the
     # figure's box): difference images cannot tell them apart, the posture half can.
     other = clip.copy()
@@ -45,7 +46,7 @@ def test_both_is_motion_beside_posture():
     d, b = MotionTemplate(mode="difference"), MotionTemplate()
     assert cosine(d.transform(clip), d.transform(other)) == pytest.approx(1.0, abs=1e-6)
     bc, bo = b.image(clip), b.image(other)
-    assert cosine(bc[:, 48:].ravel(), bo[:, 48:].ravel()) < 0.97
+    assert cosine(bc[:, 96:].ravel(), bo[:, 96:].ravel()) < 0.97
     assert cosine(bc.ravel(), bo.ravel()) < 0.995
 
 
@@ -73,11 +74,12 @@ def test_scale_invariance(motion):
 def test_direction_of_motion():
     right = ellipse_clip(velocity=(3, 0))
     up = ellipse_clip(start=(100, 130), velocity=(0, -3))
-    mt = MotionTemplate(weighting="uniform", mode="difference")
+    mt = MotionTemplate(weighting="uniform", mode="difference", phases=1)
     assert cosine(mt.transform(right), mt.transform(up)) < 0.7
-    # Uniform difference overlays cannot tell time's arrow; recency weighting can.
+    # One uniform difference overlay cannot tell time's arrow; recency weighting can,
+    # and so can phases (see test_phases_say_when_the_figure_moved).
     np.testing.assert_allclose(mt.transform(right), mt.transform(right[::-1]), atol=1e-6)
-    mhi = MotionTemplate(weighting="recency", mode="difference")
+    mhi = MotionTemplate(weighting="recency", mode="difference", phases=1)
     assert cosine(mhi.transform(right), mhi.transform(right[::-1])) < 0.99
 
 
@@ -120,7 +122,8 @@ def test_windows_flag_still_parts_and_match_single_templates():
     mt = MotionTemplate(size=32)
     w = mt.windows(clip, length=8, stride=3)
     assert w.starts.tolist() == list(range(0, clip.shape[0] - 8 + 1, 3))
-    assert w.templates.shape == (len(w.starts), 32 * 64) and w.length == 8
+    assert w.templates.shape == (len(w.starts), mt.n_features) == (len(w.starts), 32 * 128)
+    assert w.length == 8
     assert np.isfinite(w.templates).all()
     assert not w.still[0] and w.still[-1]
     np.testing.assert_allclose(w.templates[0], mt.transform(clip[0:8]), atol=1e-7)
@@ -186,4 +189,32 @@ def test_outline_jitter_is_not_motion(rng):
         MotionTemplate().transform(ragged)
     # With no tolerance the flicker is taken for motion.
     naive = MotionTemplate(change_threshold=0.0, smoothing=0.0, min_motion=0.0)
-    assert naive.transform(ragged).shape == (48 * 96,)
+    assert naive.transform(ragged).shape == (naive.n_features,)
+
+
+def test_phases_say_when_the_figure_moved():
+    # Uniform weights: one overlay of |differences| and of silhouettes is the same for a
+    # clip and for the clip played backwards; two phases (before, after) are not.
+    clip = render_clip("squat", 20)[:10]  # going down only
+    back = clip[::-1].copy()
+    one = MotionTemplate(weighting="uniform", phases=1)
+    two = MotionTemplate(weighting="uniform", phases=2)
+    assert cosine(one.transform(clip), one.transform(back)) == pytest.approx(1.0, abs=1e-6)
+    assert cosine(two.transform(clip), two.transform(back)) < 0.95
+    # Each phase is the overlay of its own part of the clip: the first phase's posture
+    # is the mean of the first half's frames, cropped like the whole clip.
+    mt = MotionTemplate(mode="overlay", weighting="uniform", phases=2, size=32)
+    img = mt.image(clip)
+    frames = mt._cropped_frames(np.asarray(clip) > 0)
+    first, second = frames[:5].sum(axis=0), frames[5:].sum(axis=0)
+    want = np.concatenate([first, second], axis=1)
+    np.testing.assert_allclose(img, want / np.linalg.norm(want), atol=1e-6)
+
+
+def test_phases_are_checked():
+    with pytest.raises(InputError, match="phases must be >= 1, got 0"):
+        MotionTemplate(phases=0)
+    with pytest.raises(InputError, match="phases must be at most 8, got 9"):
+        MotionTemplate(phases=9)
+    with pytest.raises(InputError, match=r"phases must be an integer, got 2\.0"):
+        MotionTemplate(phases=2.0)
