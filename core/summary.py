@@ -64,7 +64,7 @@ def format_summary(summary):
         f"  motions: {motions}",
         f"  eigenspace: {summary['n_components']} components, "
         f"{100 * summary['explained_variance']:.1f}% of the variance",
-        f"  template: {t['size']}x{t['size']} {_mode(t)}, step {t['step']}, "
+        f"  template: {t['size']}x{t['size']} blocks, {_mode(t)}, step {t['step']}, "
         f"{t['phases']} phase{'s' if t['phases'] != 1 else ''}, filter {t['filter'] or 'none'}",
         f"  B-tree key: {summary['index']['n_digits']} digits x "
         f"{summary['index']['n_sections']} sections",
