@@ -35,6 +35,18 @@ def _floats(text):
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
 
 
+def _threshold(text):
+    if text in ("views", "none"):
+        return None if text == "none" else text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'views', 'none' or a distance, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"the threshold must be positive, got {text}")
+    return value
+
+
 def _names(text):
     return tuple(v.strip() for v in text.split(",") if v.strip())
 
@@ -52,7 +64,8 @@ def build_options(args):
         bvh_stride=args.bvh_stride,
         n_azimuths=args.azimuths, elevations=args.elevations, distance=args.distance,
         lens=args.lens, resolution=args.resolution, template=template,
-        n_components=components, n_digits=args.digits, n_sections=args.sections)
+        n_components=components, n_digits=args.digits, n_sections=args.sections,
+        threshold=args.threshold)
 
 
 def _cmd_build(args):
@@ -267,6 +280,10 @@ def build_parser():
                    help="eigenspace: explained-variance fraction (< 1) or component count (>= 1)")
     b.add_argument("--digits", type=int, default=8, help="B-tree key digits")
     b.add_argument("--sections", type=int, default=8, help="sections per key digit")
+    b.add_argument("--threshold", type=_threshold, default="views",
+                   help="acceptance distance stored in the database: 'views' calibrates it on "
+                        "the ring (nearest other view of the same motion, 95 %% accepted), "
+                        "'none' accepts every nearest motion, or a distance")
     b.add_argument("--quiet", action="store_true", help="no progress lines")
     b.set_defaults(func=_cmd_build)
 

@@ -22,6 +22,7 @@ from ..core import rig
 from ..core.camera import fit_distance, project_many
 from ..core.database import Entry, build_database
 from ..core.errors import CancelledError, InputError, StillMotionError
+from ..core.matcher import view_threshold
 from ..core.raster import ClosedMeshRasteriser, rasterise_views
 from ..core.template import MotionTemplate
 from . import avatar_build, bvh_import, ring
@@ -51,6 +52,7 @@ class BuildOptions:
     n_components: float = 0.95
     n_digits: int = 8
     n_sections: int = 8
+    threshold: object = "views"         # "views": calibrated on the ring (view_threshold); None; a float
 
 
 @dataclass(frozen=True)
@@ -205,6 +207,10 @@ def iter_build(options):
     template = MotionTemplate(**options.template)
     if options.n_azimuths < 1 or not options.elevations:
         raise InputError("the camera ring needs at least one azimuth and one elevation")
+    if options.threshold not in (None, "views") and not (
+            isinstance(options.threshold, (int, float)) and options.threshold > 0):
+        raise InputError(f"threshold must be 'views', None or a positive distance, "
+                         f"got {options.threshold!r}")
     scene = bpy.context.scene
     saved = {"frame": scene.frame_current, "camera": scene.camera}
     appended = None
@@ -293,6 +299,10 @@ def iter_build(options):
         db = build_database(np.stack(templates), entries, template=template,
                             n_components=options.n_components, n_digits=options.n_digits,
                             n_sections=options.n_sections)
+        if options.threshold == "views":
+            db.threshold = view_threshold(db.coordinates(), db.entries)
+        elif options.threshold is not None:
+            db.threshold = float(options.threshold)
         path = db.save(output)
         return BuildReport(path, len(entries), tuple(db.motions), len(cameras),
                            time.perf_counter() - t0, count)

@@ -30,7 +30,8 @@ def build_options_from_settings(settings):
         resolution=settings.silhouette_resolution,
         template={"size": settings.template_size, "step": settings.template_step,
                   "phases": settings.template_phases,
-                  "filter": None if settings.template_filter == "none" else settings.template_filter})
+                  "filter": None if settings.template_filter == "none" else settings.template_filter},
+        threshold="views" if settings.calibrate_threshold else None)
 
 
 class EIGENMOTION_OT_inspect_database(bpy.types.Operator):

@@ -113,6 +113,7 @@ class EIGENMOTION_PT_build(_EigenmotionPanel, bpy.types.Panel):
         col.prop(settings, "template_step")
         col.prop(settings, "template_phases")
         col.prop(settings, "template_filter")
+        layout.prop(settings, "calibrate_threshold")
 
 
 class EIGENMOTION_UL_segments(bpy.types.UIList):

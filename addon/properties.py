@@ -143,6 +143,10 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
         items=[("none", "None", "No edge filter"), ("log", "LoG", "Laplacian of Gaussian"),
                ("sobel", "Sobel", "Sobel gradient magnitude")],
         description="Edge filter applied to each template")
+    calibrate_threshold: BoolProperty(
+        name="Calibrate Threshold", default=True,
+        description="Store an acceptance distance calibrated on the ring (95 % of the views "
+                    "between ring cameras accepted); off: every nearest motion is accepted")
     build_progress: FloatProperty(name="Progress", default=0.0, min=0.0, max=1.0,
                                   subtype="FACTOR")
     build_status: StringProperty(name="Build Status", default="")

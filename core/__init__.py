@@ -21,7 +21,7 @@ from .errors import (
     StillMotionError,
 )
 from .index import BTreeIndex, brute_force_search
-from .matcher import Match, Matcher, calibrate_threshold
+from .matcher import Match, Matcher, calibrate_threshold, view_threshold
 from .quantiser import Quantiser
 from .template import MotionTemplate, WindowedTemplates
 
@@ -44,4 +44,5 @@ __all__ = [
     "brute_force_search",
     "build_database",
     "calibrate_threshold",
+    "view_threshold",
 ]

@@ -13,7 +13,7 @@ import numpy as np
 from .errors import InputError, StillMotionError
 from .validation import check_positive_int
 
-__all__ = ["UNKNOWN", "STILL", "Match", "Matcher", "calibrate_threshold"]
+__all__ = ["UNKNOWN", "STILL", "Match", "Matcher", "calibrate_threshold", "view_threshold"]
 
 UNKNOWN = "unknown"
 STILL = "still"
@@ -159,6 +159,44 @@ def calibrate_threshold(known, unknown=None, quantile=0.95):
     tpr = (pos[None, :] < cuts[:, None]).mean(axis=1)
     fpr = (neg[None, :] < cuts[:, None]).mean(axis=1)
     return float(cuts[int(np.argmax(tpr - fpr))])
+
+
+def view_threshold(coordinates, entries, quantile=0.95):
+    """Acceptance distance calibrated on the database itself, with no footage.
+
+    For every entry, the distance to the nearest entry of the same motion
+    filmed from another view (azimuth or elevation): how far a camera between
+    the ring's cameras can land from the ring. The threshold accepts
+    ``quantile`` of them (:func:`calibrate_threshold`); a clip farther than
+    that from every entry shows no motion the database knows.
+
+    Parameters
+    ----------
+    coordinates : array-like of float, shape (n, k)
+        Eigen-coordinates of the entries (what the index measures).
+    entries : sequence of Entry, length n
+    quantile : float, default 0.95
+
+    Returns
+    -------
+    float or None
+        None when no motion has two views (nothing to calibrate on).
+    """
+    X = np.asarray(coordinates, dtype=np.float64)
+    if X.ndim != 2 or X.shape[0] != len(entries):
+        raise InputError(f"coordinates of shape {X.shape} do not match {len(entries)} entries")
+    motions = np.array([e.motion for e in entries])
+    views = np.array([(e.azimuth_deg, e.elevation_deg) for e in entries])
+    nearest = []
+    for motion in np.unique(motions):
+        idx = np.flatnonzero(motions == motion)
+        d = np.linalg.norm(X[idx, None, :] - X[None, idx, :], axis=2)
+        other = (views[idx, None, :] != views[None, idx, :]).any(axis=2)
+        d = np.where(other, d, np.inf).min(axis=1)
+        nearest.extend(d[np.isfinite(d)])
+    if not nearest:
+        return None
+    return calibrate_threshold(nearest, quantile=quantile)
 
 
 def _distances(values, name):

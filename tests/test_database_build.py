@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from eigenmotion import cli
-from eigenmotion.core import CancelledError, InputError, MotionDatabase
+from eigenmotion.core import CancelledError, InputError, MotionDatabase, view_threshold
 from eigenmotion.core.camera import PinholeCamera, ring_poses
 from eigenmotion.core.raster import ClosedMeshRasteriser, rasterise_views
 
@@ -124,6 +124,8 @@ def test_operator_and_cli_build_identical_databases(blend, tmp_path):
     with MotionDatabase.load(tmp_path / "cli.sqlite") as a, MotionDatabase.load(tmp_path / "op.sqlite") as b:
         assert a.entries == b.entries and len(a) == 24
         assert a.template.get_params() == b.template.get_params() and a.template.phases == 2
+        # Both calibrate the acceptance distance on the ring by default.
+        assert a.threshold == b.threshold == view_threshold(a.coordinates(), a.entries)
         np.testing.assert_array_equal(a.coordinates(), b.coordinates())
         np.testing.assert_array_equal(a.eigenspace.components_, b.eigenspace.components_)
         assert {e.motion for e in a.entries} == {"walk", "fall", "cover_head"}
@@ -257,3 +259,27 @@ def test_empty_database_field_uses_the_default_database(blend, tmp_path):
         assert s.database_status.startswith("8 entries, 2 motions")
     finally:
         default.unlink(missing_ok=True)
+
+
+@pytest.mark.parametrize("arg, stored", [("none", None), ("0.5", 0.5)])
+def test_build_threshold_choices(blend, tmp_path, arg, stored):
+    out = tmp_path / "t.sqlite"
+    assert cli.main(small_build_args(out) + ["--threshold", arg]) == 0
+    with MotionDatabase.load(out) as db:
+        assert db.threshold == stored
+
+
+@pytest.mark.parametrize("arg, message", [
+    ("abc", "expected 'views', 'none' or a distance, got 'abc'"),
+    ("-1", "the threshold must be positive, got -1"),
+])
+def test_build_threshold_bad_values(blend, tmp_path, capsys, arg, message):
+    from eigenmotion.addon.database_build import BuildOptions, build
+
+    with pytest.raises(SystemExit):
+        cli.main(small_build_args(tmp_path / "t.sqlite") + ["--threshold", arg])
+    assert message in capsys.readouterr().err
+    with pytest.raises(InputError, match="threshold must be 'views', None or a positive distance, "
+                                         "got 'abc'"):
+        build(BuildOptions(output=str(tmp_path / "t.sqlite"), actions=("walk",), threshold="abc"))
+    assert not (tmp_path / "t.sqlite").exists()

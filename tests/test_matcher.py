@@ -1,7 +1,14 @@
 import numpy as np
 import pytest
 
-from eigenmotion.core import InputError, Matcher, MotionDatabase, build_database, calibrate_threshold
+from eigenmotion.core import (
+    InputError,
+    Matcher,
+    MotionDatabase,
+    build_database,
+    calibrate_threshold,
+    view_threshold,
+)
 from eigenmotion.core.synthetic import MOTIONS, render_clip
 
 
@@ -95,3 +102,31 @@ def test_bad_matcher_input(known_db):
         Matcher(known_db).match(np.zeros(5))
     with pytest.raises(InputError, match="mode must be 'exact' or 'approximate'"):
         Matcher(known_db, mode="cell").match(np.zeros(1024))
+
+
+def test_view_threshold_accepts_the_ring_views_it_was_calibrated_on(known_db, rng):
+    # Brute force: every entry's nearest entry of the same motion from another camera.
+    X, entries = known_db.coordinates(), known_db.entries
+    nearest = []
+    for i, e in enumerate(entries):
+        d = [np.linalg.norm(X[i] - X[j]) for j, f in enumerate(entries) if f.motion == e.motion
+             and (f.azimuth_deg, f.elevation_deg) != (e.azimuth_deg, e.elevation_deg)]
+        nearest.append(min(d))
+    t = view_threshold(X, entries)
+    assert t == pytest.approx(calibrate_threshold(nearest), rel=1e-6)
+    assert np.quantile(nearest, 0.9) < t <= np.nextafter(max(nearest), np.inf)
+    # Held-out views between ring cameras (other size, ragged outlines) are accepted. It is
+    # a loose bound: here it also accepts the left-out raise_arms, which a threshold
+    # calibrated on unknown clips (calibrate_threshold(known, unknown)) would not.
+    matcher = Matcher(known_db, threshold=t)
+    known = [matcher.match_silhouettes(held_out_clip(m, rng)).accepted
+             for m in MOTIONS if m != "raise_arms" for _ in range(4)]
+    assert np.mean(known) >= 0.9
+
+
+def test_view_threshold_needs_two_views_of_a_motion(known_db):
+    X, entries = known_db.coordinates(), known_db.entries
+    one_view = [i for i, e in enumerate(entries) if (e.azimuth_deg, e.elevation_deg) == (0.0, 0.0)]
+    assert view_threshold(X[one_view], [entries[i] for i in one_view]) is None
+    with pytest.raises(InputError, match=r"coordinates of shape \(3, 2\) do not match 96 entries"):
+        view_threshold(np.zeros((3, 2)), entries)
