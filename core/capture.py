@@ -227,16 +227,26 @@ def _thumbnail(vector, template):
     import cv2
 
     h, w = template.shape
-    img = vector.reshape(h, w)
-    img = cv2.resize(img, (THUMB * w // h, THUMB), interpolation=cv2.INTER_AREA)
-    top = float(img.max())
-    return (np.clip(img / top, 0, 1) * 255).astype(np.uint8) if top > 0 else img.astype(np.uint8)
+    img = cv2.resize(_display(vector.reshape(h, w), template), (THUMB * w // h, THUMB),
+                     interpolation=cv2.INTER_AREA)
+    return (np.clip(img, 0, 1) * 255).astype(np.uint8)
+
+
+def _display(img, template):
+    """A template image scaled to [0, 1] for display, the motion and posture halves of a
+    "both" template each by its own peak: posture carries a fifth of the energy, spread
+    over a whole overlay, and would be barely visible scaled with the motion."""
+    img = np.clip(np.asarray(img, dtype=np.float32), 0, None)
+    halves = np.split(img, 2, axis=1) if template.mode == "both" else [img]
+    return np.concatenate([part / top if (top := float(part.max())) > 0 else part
+                           for part in halves], axis=1)
 
 
 def preview(segment, database, size=96):
     """Stacked uint8 image: the segment's footage template on top, the matched database
     entry's template (reconstructed from the eigenspace) below; ``size`` pixels high each,
-    as wide as the template's aspect ("both": the motion phases left, the posture phases right)."""
+    as wide as the template's aspect ("both": the motion phases left, the posture phases right,
+    each half scaled to its own peak)."""
     import cv2
 
     h, w = database.template.shape
@@ -246,8 +256,8 @@ def preview(segment, database, size=96):
         out[:size] = cv2.resize(segment.thumbnail, (width, size), interpolation=cv2.INTER_NEAREST)
     if segment.entry_id >= 0:
         coords = database.coordinates()[segment.entry_id]
-        img = database.eigenspace.inverse_transform(coords).reshape(h, w)
-        img = np.clip(img / max(float(img.max()), 1e-6), 0, 1)
+        img = _display(database.eigenspace.inverse_transform(coords).reshape(h, w),
+                       database.template)
         out[size:] = cv2.resize((img * 255).astype(np.uint8), (width, size),
                                 interpolation=cv2.INTER_AREA)
     return out

@@ -85,28 +85,61 @@ def pose(**kw):
 
 # ---------------------------------------------------------------- cycles
 def _gait(t, period, hip_amp, knee_stance, clearance, lean, arm_amp, elbow, twist):
-    """Closed-form gait cycle. The swing knee is solved so that the swing
-    ankle clears the stance ankle by ``clearance`` at mid-swing (two-bone IK in
-    the sagittal plane); contact is at the extremes of the hip swing."""
-    phi = 2 * np.pi * t / period
+    """Closed-form gait cycle (sagittal plane), a leg in stance half the cycle.
+
+    Stance: the knee stays at ``knee_stance`` and the thigh turns at a
+    constant rate from ``hip_amp`` in front of an offset to ``hip_amp`` behind
+    it, so the planted foot carries the body forward at an even speed. The
+    offset makes the front and the rear leg reach equally far down, so the
+    feet swap with both on the floor. Swing: the ankle travels from its
+    toe-off spot to the next footfall, easing in and out (still on the
+    floor at both ends), lifted ``clearance`` at mid-swing; hip and knee
+    follow by two-bone IK. At each swap the legs are where the other phase
+    has them, so nothing pops, and the foot lands without sliding."""
     d = interpolate_keys(t, [(0.0, pose(elbow=elbow, pitch=lean))])
     thigh, shin = rig.bone_length("UpperLeg.L"), rig.bone_length("LowerLeg.L")
-    hip = {"l": hip_amp * np.sin(phi), "r": -hip_amp * np.sin(phi)}
-    swing = {"l": np.cos(phi) > 0, "r": np.cos(phi) <= 0}
-    lift = clearance * np.abs(np.cos(phi)) ** 0.7
+    k = np.radians(knee_stance)
+
+    def ankle(a):  # ankle relative to the hip (forward, up) for thigh angle a, knee k
+        return thigh * np.sin(a) + shin * np.sin(a - k), -(thigh * np.cos(a) + shin * np.cos(a - k))
+
+    amp = np.radians(hip_amp)
+    lo, hi = -amp, amp  # offset with equal reach in front and behind (monotone: bisection)
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if ankle(mid + amp)[1] < ankle(mid - amp)[1] else (lo, mid)
+    front, rear = (lo + hi) / 2 + amp, (lo + hi) / 2 - amp
+    stride = ankle(front)[0] - ankle(rear)[0]  # ankle to ankle at the swap
+
+    cycle = {"l": (t / period + 0.25) % 1.0}
+    cycle["r"] = (cycle["l"] + 0.5) % 1.0
+    swing = {s: cycle[s] < 0.5 for s in "lr"}
+    stance_angle = {s: front + (rear - front) * np.clip(2 * cycle[s] - 1, 0, 1) for s in "lr"}
     for s, other in (("l", "r"), ("r", "l")):
-        d[f"hip_flex_{s}"] = hip[s]
-        a_s, a_o = np.radians(hip[s] - d["pitch"]), np.radians(hip[other] - d["pitch"])
-        reach = thigh * np.cos(a_o) + shin * np.cos(a_o - np.radians(knee_stance))
-        want = np.clip((reach - lift - thigh * np.cos(a_s)) / shin, -1.0, 1.0)
-        swing_knee = np.degrees(a_s + np.arccos(want))
-        d[f"knee_{s}"] = np.where(swing[s], np.maximum(swing_knee, knee_stance), knee_stance)
-        d[f"ankle_{s}"] = flat_foot_ankle(d, s) + np.where(swing[s], 10.0 * lift / clearance, 0.0)
+        p = np.clip(2 * cycle[s], 0, 1)  # swing progress
+        sx, sz = ankle(stance_angle[other])  # the planted ankle, relative to the hip
+        qx = sx - stride + stride * (1 - np.cos(np.pi * p))  # from behind it to in front of it
+        # Lifted by the bump, and where the stride would outreach the leg (the foot ahead
+        # of the hip before it lands), by as much as keeps it within reach.
+        reach = thigh + shin - 1e-3
+        need = -sz - np.sqrt(np.clip(reach * reach - qx * qx, 0, None))
+        qz = sz + np.maximum(clearance * np.sin(np.pi * p) ** 1.5, need)
+        r2 = np.clip(qx * qx + qz * qz, (thigh - shin) ** 2, (thigh + shin) ** 2)
+        bend = np.arccos(np.clip((r2 - thigh ** 2 - shin ** 2) / (2 * thigh * shin), -1, 1))
+        a_swing = np.arctan2(qx, -qz) + np.arctan2(shin * np.sin(bend), thigh + shin * np.cos(bend))
+        a = np.where(swing[s], a_swing, stance_angle[s])
+        d[f"hip_flex_{s}"] = np.degrees(a) + d["pitch"]
+        d[f"knee_{s}"] = np.where(swing[s], np.degrees(bend), knee_stance)
+        d[f"ankle_{s}"] = flat_foot_ankle(d, s) + np.where(
+            swing[s], 10.0 * np.sin(np.pi * p) ** 2, 0.0)
+    phi = 2 * np.pi * t / period
     d["arm_fwd_l"] = -arm_amp * np.sin(phi)
     d["arm_fwd_r"] = arm_amp * np.sin(phi)
     d["spine_twist"] = twist * np.sin(phi)
+    # The step into frame t keeps still the foot planted at t - 1: at a swap the landing
+    # foot is still a few millimetres short of its spot, the lifting one is on it.
     plant = np.where(swing["l"], "r", "l")
-    return d, plant
+    return d, np.concatenate([plant[:1], plant[:-1]])
 
 
 def _walk(t):
@@ -279,9 +312,12 @@ def build_clip(motion_id, fps=FPS):
             for s in "lr":
                 d[f"ankle_{s}"] = d[f"ankle_{s}"] + flat_foot_ankle(d, s)
         else:
+            # Feet flat on the floor except in the air (0.45-1.0 s), blended over 0.1 s
+            # at take-off and landing so the ankles do not snap.
+            air = np.clip((t - 0.4) / 0.1, 0, 1) * np.clip((1.05 - t) / 0.1, 0, 1)
+            air = air * air * (3 - 2 * air)
             for s in "lr":
-                d[f"ankle_{s}"] = d[f"ankle_{s}"] + np.where(
-                    (t > 0.45) & (t < 1.0), 0.0, flat_foot_ankle(d, s))
+                d[f"ankle_{s}"] = d[f"ankle_{s}"] + (1.0 - air) * flat_foot_ankle(d, s)
             t0, t1 = 0.55, 0.98
             flight = np.clip((t - t0) * (t1 - t) / ((t1 - t0) / 2) ** 2, 0, None)
             lift = 9.81 * ((t1 - t0) / 2) ** 2 / 2 * flight

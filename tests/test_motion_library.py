@@ -73,3 +73,36 @@ def test_clip_is_finite_grounded_and_rigid(motion_id):
 def test_poses_start_at_rest_stance():
     d = interpolate_keys(np.zeros(1), [(0.0, {})])
     assert {k: float(v[0]) for k, v in d.items()} == NEUTRAL
+
+
+@pytest.mark.parametrize("motion_id", MOTION_IDS)
+def test_no_clip_pops(motion_id):
+    # The hips never jump (7.5 m/s is faster than a sprint) and no leg bone turns 30° in one
+    # frame: a gait whose swing knee straightens in one frame at contact snaps the root back.
+    clip = build_clip(motion_id)
+    step = np.linalg.norm(np.diff(clip.root, axis=0), axis=1)
+    assert step.max() < 0.25, f"root moves {step.max():.2f} m in one frame"
+    legs = [rig.bone_index(b) for b in ("UpperLeg.L", "UpperLeg.R", "LowerLeg.L",
+                                         "LowerLeg.R", "Foot.L", "Foot.R")]
+    R = clip.deltas[:, legs]
+    rel = np.einsum("tbji,tbjk->tbik", R[:-1], R[1:])
+    turn = np.degrees(np.arccos(np.clip((np.trace(rel, axis1=2, axis2=3) - 1) / 2, -1, 1)))
+    assert turn.max() < 30.0, f"a leg bone turns {turn.max():.0f}° in one frame"
+
+
+@pytest.mark.parametrize("motion_id, speeds", [("walk", (0.8, 1.6)), ("run", (1.8, 4.0))])
+def test_gaits_travel_evenly_on_planted_feet(motion_id, speeds):
+    # A gait carries the body forward at a steady walking / running speed (the root never
+    # stops and snaps back), and a foot on the floor stays where it landed.
+    clip = build_clip(motion_id)
+    v = -np.diff(clip.root[:, 1]) * FPS  # forward is -y
+    assert speeds[0] < v.mean() < speeds[1] and v.min() > 0.3 * v.mean(), (v.min(), v.mean())
+    heads, tails = rig.forward_kinematics(clip.deltas, clip.root)
+    pts, radii = rig.probe_points(clip.deltas, heads, tails)
+    for side in "LR":
+        idx = [i for i, p in enumerate(rig.PROBES[:rig.FOOT_PROBES]) if p[0].endswith(side)]
+        low = (pts[:, idx, 2] - radii[idx]).min(axis=1) < 0.005
+        on_floor = low[:-1] & low[1:]
+        assert on_floor.sum() >= clip.n_frames // 3, f"foot {side} is hardly ever planted"
+        slide = np.linalg.norm(np.diff(pts[:, idx, :2].mean(axis=1), axis=0), axis=1)[on_floor]
+        assert slide.max() < 0.004, f"foot {side} slides {slide.max():.4f} m/frame on the floor"
