@@ -69,7 +69,12 @@ bench-build: setup
 # The default database (make demo writes it too); capture benchmarks need ../shared/data/le2i.
 default-db: setup
 	@mkdir -p $(BENCH_OUT)
-	test -f build/demo/library.sqlite || ./eigenmotion build --out build/demo/library.sqlite --quiet
+	$(MAKE) --no-print-directory build/demo/library.sqlite
+
+# Rebuilt whenever the avatar, its motions or the build code change, so no benchmark
+# measures a database made from older motions.
+build/demo/library.sqlite: assets/eigenmotion_avatar.blend $(wildcard core/*.py addon/*.py)
+	./eigenmotion build --out $@ --quiet
 
 bench-capture: default-db
 	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.capture 2>&1 | \
@@ -90,7 +95,7 @@ assets: setup
 
 docs: setup
 	$(PY) -m tools.contact_sheet
-	test -f build/demo/library.sqlite || ./eigenmotion build --out build/demo/library.sqlite --quiet
+	$(MAKE) --no-print-directory build/demo/library.sqlite
 	$(PY) -m tools.readme_figures
 
 # One zip per platform in build/extension/dist, OpenCV wheels inside (downloads them).
