@@ -234,7 +234,7 @@ def _thumbnail(vector, template):
 
 def _display(img, template):
     """A template image scaled to [0, 1] for display, the motion and posture halves of a
-    "both" template each by its own peak: posture carries a fifth of the energy, spread
+    "both" template each by its own peak: posture carries less of the energy, spread
     over a whole overlay, and would be barely visible scaled with the motion."""
     img = np.clip(np.asarray(img, dtype=np.float32), 0, None)
     halves = np.split(img, 2, axis=1) if template.mode == "both" else [img]

@@ -110,12 +110,16 @@ class MotionTemplate:
     mode : {"difference", "overlay", "both"}, default "both"
         Overlay difference images (claim 2), the silhouettes themselves, or
         both side by side (the default: see the module docstring).
-    pose_weight : float, default 0.2
+    pose_weight : float, default 0.3
         With ``mode="both"``, the share of the template's energy given to the
         silhouette overlay (the motion block and the posture block are each
         normalised, then weighted by ``sqrt(1 - pose_weight)`` and
         ``sqrt(pose_weight)``): motion stays the main cue, posture breaks its
-        ties.
+        ties. Chosen on the Le2i footage one room at a time
+        (``bench/capture.py``): of 0.2, 0.3, 0.35, 0.4 and 0.5 each room's fall
+        F1 is best at 0.3, so the choice made on one room holds on the other.
+        A travelling walk and a fall leave similar smears of motion; where
+        the body ends up (upright, or on the floor) tells them apart.
     phases : int, default 2
         Consecutive parts of the clip overlaid separately and placed side by
         side, each weighted by recency within its part (see the module
@@ -152,7 +156,7 @@ class MotionTemplate:
         chosen with ``bench/template.py`` and the outline-jitter test.
     """
 
-    def __init__(self, size=48, step=2, mode="both", pose_weight=0.2, phases=2,
+    def __init__(self, size=48, step=2, mode="both", pose_weight=0.3, phases=2,
                  weighting="recency", margin=0.1, filter=None, filter_sigma=1.0,
                  min_motion=0.003, change_threshold=0.12, smoothing=0.8):
         self.size = size
