@@ -110,6 +110,7 @@ def _gait(t, period, hip_amp, knee_stance, clearance, lean, arm_amp, elbow, twis
         lo, hi = (mid, hi) if ankle(mid + amp)[1] < ankle(mid - amp)[1] else (lo, mid)
     front, rear = (lo + hi) / 2 + amp, (lo + hi) / 2 - amp
     stride = ankle(front)[0] - ankle(rear)[0]  # ankle to ankle at the swap
+    reach = thigh + shin - 1e-3  # the farthest a swing ankle is placed from the hip
 
     cycle = {"l": (t / period + 0.25) % 1.0}
     cycle["r"] = (cycle["l"] + 0.5) % 1.0
@@ -121,7 +122,6 @@ def _gait(t, period, hip_amp, knee_stance, clearance, lean, arm_amp, elbow, twis
         qx = sx - stride + stride * (1 - np.cos(np.pi * p))  # from behind it to in front of it
         # Lifted by the bump, and where the stride would outreach the leg (the foot ahead
         # of the hip before it lands), by as much as keeps it within reach.
-        reach = thigh + shin - 1e-3
         need = -sz - np.sqrt(np.clip(reach * reach - qx * qx, 0, None))
         qz = sz + np.maximum(clearance * np.sin(np.pi * p) ** 1.5, need)
         r2 = np.clip(qx * qx + qz * qz, (thigh - shin) ** 2, (thigh + shin) ** 2)
