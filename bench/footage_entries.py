@@ -19,9 +19,10 @@ too.
 The Le2i camera looks down about 30°; its azimuth to the person is unknown,
 so entries record (0°, 30°). Fall events are scored as in ``bench-capture``.
 
-Finding (make bench-footage, in the README): entries from the same room's other
-videos help (fall+daily, video-out: F1 0.72 → 0.84); entries from the other
-room do not (0.63), and fall entries alone trade precision for recall.
+Finding (make bench-footage, tables in the README): entries from the same
+room's other videos help (fall+daily, video-out: F1 0.878 → 0.921); entries
+from the other room do not (0.782 with daily life, 0.742 without), and fall
+entries alone trade precision for recall (0.733).
 
 Usage: python -m bench.footage_entries [--db build/demo/library.sqlite]
 """
