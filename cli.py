@@ -281,8 +281,9 @@ def build_parser():
     b.add_argument("--digits", type=int, default=8, help="B-tree key digits")
     b.add_argument("--sections", type=int, default=8, help="sections per key digit")
     b.add_argument("--threshold", type=_threshold, default="views",
-                   help="acceptance distance stored in the database: 'views' calibrates it on "
-                        "the ring (nearest other view of the same motion, 95 %% accepted), "
+                   help="acceptance distance stored in the database: 'views' calibrates one per "
+                        "motion on the ring (nearest other view of the same motion, 95 %% "
+                        "accepted), "
                         "'none' accepts every nearest motion, or a distance")
     b.add_argument("--quiet", action="store_true", help="no progress lines")
     b.set_defaults(func=_cmd_build)
@@ -296,7 +297,8 @@ def build_parser():
     c.add_argument("--end", type=int, default=None, help="last frame (inclusive)")
     c.add_argument("--plate", default="", help="clean background image of the same camera")
     c.add_argument("--threshold", type=float, default=None,
-                   help="acceptance distance (default: the database's; none: accept all)")
+                   help="acceptance distance for every motion (default: the database's, per "
+                        "motion; none stored: accept all)")
     c.add_argument("--armature", default="", help="armature to key the captured motion onto")
     c.add_argument("--open", default="", help="./eigenmotion only: open this .blend first "
                    "(inside Blender the open file is used)")

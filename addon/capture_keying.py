@@ -172,6 +172,8 @@ def store_segments(settings, segments, fps, n_frames):
         item = settings.segments.add()
         item.motion, item.start_frame, item.end_frame = seg.motion, seg.start_frame, seg.end_frame
         item.distance, item.accepted = seg.distance, seg.accepted
+        # Each segment is judged by its nearest motion's own threshold (inf: none stored).
+        item.threshold = seg.threshold if np.isfinite(seg.threshold) else 0.0
         item.azimuth, item.elevation = seg.view if seg.view is not None else (0.0, 0.0)
         item.use_override = False
     settings.footage_fps, settings.footage_frames = float(fps), int(n_frames)
@@ -184,7 +186,8 @@ def segments_from_settings(settings):
     out = []
     for item in settings.segments:
         motion = item.override if item.use_override else item.motion
-        out.append(Segment(motion, item.start_frame, item.end_frame, item.distance, float("inf"),
+        threshold = item.threshold if item.threshold > 0 else float("inf")
+        out.append(Segment(motion, item.start_frame, item.end_frame, item.distance, threshold,
                            item.accepted or item.use_override, (item.azimuth, item.elevation), ()))
     return out
 

@@ -22,7 +22,7 @@ from ..core import rig
 from ..core.camera import fit_distance, project_many
 from ..core.database import Entry, build_database
 from ..core.errors import CancelledError, InputError, StillMotionError
-from ..core.matcher import view_threshold
+from ..core.matcher import view_threshold, view_thresholds
 from ..core.raster import ClosedMeshRasteriser, rasterise_views
 from ..core.template import MotionTemplate
 from . import avatar_build, bvh_import, ring
@@ -52,7 +52,7 @@ class BuildOptions:
     n_components: float = 0.95
     n_digits: int = 8
     n_sections: int = 8
-    threshold: object = "views"         # "views": calibrated on the ring (view_threshold); None; a float
+    threshold: object = "views"         # "views": calibrated on the ring, per motion; None; a float
 
 
 @dataclass(frozen=True)
@@ -300,7 +300,9 @@ def iter_build(options):
                             n_components=options.n_components, n_digits=options.n_digits,
                             n_sections=options.n_sections)
         if options.threshold == "views":
+            # Per motion, with the all-motion value as the fallback for motions seen once.
             db.threshold = view_threshold(db.coordinates(), db.entries)
+            db.motion_thresholds = view_thresholds(db.coordinates(), db.entries)
         elif options.threshold is not None:
             db.threshold = float(options.threshold)
         path = db.save(output)

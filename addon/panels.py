@@ -117,7 +117,7 @@ class EIGENMOTION_PT_build(_EigenmotionPanel, bpy.types.Panel):
 
 
 class EIGENMOTION_UL_segments(bpy.types.UIList):
-    """Captured segments: frames, motion (or its override), distance."""
+    """Captured segments: frames, motion (or its override), distance / threshold."""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
         row = layout.row(align=True)
@@ -126,7 +126,9 @@ class EIGENMOTION_UL_segments(bpy.types.UIList):
             row.prop(item, "override", text="")
         else:
             row.label(text=item.motion, icon="CHECKMARK" if item.accepted else "QUESTION")
-        row.label(text=f"{item.distance:.2f}")
+        # Distance against the threshold it was judged by (each motion has its own).
+        row.label(text=f"{item.distance:.2f} / {item.threshold:.2f}" if item.threshold > 0
+                  else f"{item.distance:.2f}")
         row.prop(item, "use_override", text="", icon="GREASEPENCIL")
 
 

@@ -35,6 +35,8 @@ class EIGENMOTION_PG_segment(bpy.types.PropertyGroup):
     end_frame: IntProperty(name="End", description="Last footage frame (inclusive)")
     distance: FloatProperty(name="Distance", description="Eigenspace distance of the match")
     accepted: BoolProperty(name="Accepted", description="Distance under the threshold")
+    threshold: FloatProperty(name="Threshold", description="Acceptance distance the segment was "
+                             "judged by: its nearest motion's own (0: none stored)")
     azimuth: FloatProperty(name="Azimuth", description="Matched ring camera azimuth (deg)")
     elevation: FloatProperty(name="Elevation", description="Matched ring camera elevation (deg)")
 
@@ -145,8 +147,9 @@ class EIGENMOTION_PG_settings(bpy.types.PropertyGroup):
         description="Edge filter applied to each template")
     calibrate_threshold: BoolProperty(
         name="Calibrate Threshold", default=True,
-        description="Store an acceptance distance calibrated on the ring (95 % of the views "
-                    "between ring cameras accepted); off: every nearest motion is accepted")
+        description="Store an acceptance distance per motion, calibrated on the ring (95 % of "
+                    "the views between ring cameras accepted); off: every nearest motion is "
+                    "accepted")
     build_progress: FloatProperty(name="Progress", default=0.0, min=0.0, max=1.0,
                                   subtype="FACTOR")
     build_status: StringProperty(name="Build Status", default="")

@@ -5,7 +5,9 @@ Every video of ``../shared/data/le2i`` goes through the capture pipeline
 footage. A detected ``fall`` segment overlapping a labelled fall window
 (± 0.5 s) is a hit; any other ``fall`` segment is a false alarm. Also: onset
 error (first frame of the hit segment − labelled start), what the no-fall clips
-are called, and the real-time factor from video file to segments.
+are called, and the real-time factor from video file to segments. A second
+table runs the same database with its one all-motion threshold instead of
+each motion's own (what databases did before per-motion thresholds).
 
 Usage: python -m bench.capture [--db build/demo/library.sqlite] [--rooms Coffee_room_01 Home_02]
 """
@@ -23,13 +25,14 @@ from tools.package_alias import ROOT
 LE2I = ROOT.parent / "shared" / "data" / "le2i"
 
 
-def evaluate(rows, db, tolerance_s=0.5):
+def evaluate(rows, db, tolerance_s=0.5, threshold=None):
+    """Per-video results; ``threshold`` overrides the database's (every motion)."""
     out = []
     for row in rows:
         video = LE2I / row["room"] / "Videos" / row["video"]
         fps = float(row["fps"])
         t0 = time.perf_counter()
-        doc, segments, _ = capture_video(str(video), db)
+        doc, segments, _ = capture_video(str(video), db, threshold=threshold)
         seconds = time.perf_counter() - t0
         falls = [s for s in segments if s.motion == "fall"]
         hit = fa = 0
@@ -74,6 +77,10 @@ def main(argv=None):
                   f"{r['false_alarms']:>3} {onset:>6} {r['rtf']:6.1f}  {','.join(r['motions'])}")
     print()
     print_totals(results, args.rooms)
+    if db.motion_thresholds and db.threshold is not None:
+        print()
+        print(f"Same database, one threshold for every motion ({db.threshold:.4f}):")
+        print_totals(evaluate(rows, db, threshold=db.threshold), args.rooms)
 
 
 def f1_scores(results):

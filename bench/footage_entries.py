@@ -20,9 +20,11 @@ The Le2i camera looks down about 30°; its azimuth to the person is unknown,
 so entries record (0°, 30°). Fall events are scored as in ``bench-capture``.
 
 Finding (make bench-footage, tables in the README): entries from the same
-room's other videos help (fall+daily, video-out: F1 0.878 → 0.921); entries
-from the other room do not (0.782 with daily life, 0.742 without), and fall
-entries alone trade precision for recall (0.733).
+room's other videos, daily life included, remove every false alarm (video-out
+fall+daily: precision 1.000, F1 0.921 → 0.928) at the cost of 3 missed falls;
+entries from the other room do not help (0.754 with daily life, 0.857
+without), and fall entries alone trade precision for recall (video-out
+0.835).
 
 Usage: python -m bench.footage_entries [--db build/demo/library.sqlite]
 """

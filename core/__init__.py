@@ -21,7 +21,7 @@ from .errors import (
     StillMotionError,
 )
 from .index import BTreeIndex, brute_force_search
-from .matcher import Match, Matcher, calibrate_threshold, view_threshold
+from .matcher import Match, Matcher, calibrate_threshold, view_threshold, view_thresholds
 from .quantiser import Quantiser
 from .template import MotionTemplate, WindowedTemplates
 
@@ -45,4 +45,5 @@ __all__ = [
     "build_database",
     "calibrate_threshold",
     "view_threshold",
+    "view_thresholds",
 ]

@@ -40,6 +40,7 @@ class WindowMatch:
     entry_id: int = -1
     thumbnail: np.ndarray | None = None
     margin: float = 0.0
+    threshold: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -83,7 +84,8 @@ class CaptureAnalyzer:
         Time between window ends (7 frames at 25 fps): fine enough for
         segment boundaries, coarse enough to run at over 20× real time.
     threshold : float or None
-        Acceptance distance (default: the database's, else accept all).
+        Acceptance distance for every motion (default: the database's, per
+        motion where it has them, else accept all).
     min_segment_seconds : float, default 0.6
         Shorter segments are merged into the better-matching neighbour: no
         library motion is shorter than a second, so a run of a few frames is
@@ -144,7 +146,8 @@ class CaptureAnalyzer:
             for (start, stop), t, m in zip(spans, templates, self.matcher.match_many(np.stack(templates))):
                 self.windows.append(WindowMatch(start, stop, m.motion, m.distance, m.accepted,
                                                 m.view, m.candidates[:5], m.entry_id,
-                                                _thumbnail(t, self.template), m.margin))
+                                                _thumbnail(t, self.template), m.margin,
+                                                m.threshold))
 
     def segments(self):
         """Ordered, non-overlapping segments covering the frames fed so far."""
@@ -183,8 +186,9 @@ class CaptureAnalyzer:
         segments = []
         for a, b, ids in runs:
             w = min((self.windows[i] for i in set(ids)), key=lambda x: x.distance)
+            threshold = w.threshold if w.motion != STILL else self.matcher.threshold_
             segments.append(Segment(w.motion, a + self._first, b + self._first, w.distance,
-                                    self.matcher.threshold_, w.accepted, w.view, w.candidates,
+                                    threshold, w.accepted, w.view, w.candidates,
                                     w.entry_id, w.thumbnail))
         return segments
 

@@ -110,6 +110,9 @@ class MotionDatabase:
     entries : sequence of Entry
     threshold : float or None
         Default acceptance distance of :class:`~.matcher.Matcher`.
+    motion_thresholds : dict of str to float, optional
+        Acceptance distance per motion (:func:`~.matcher.view_thresholds`);
+        a motion without one uses ``threshold``.
     path : str or None
         File this database was loaded from.
     templates : ndarray of float16, shape (n_entries, n_features), optional
@@ -117,12 +120,13 @@ class MotionDatabase:
     """
 
     def __init__(self, template, eigenspace, index, entries, threshold=None, path=None,
-                 templates=None):
+                 templates=None, motion_thresholds=None):
         self.template = template
         self.eigenspace = eigenspace
         self.index = index
         self.entries = tuple(entries)
         self.threshold = None if threshold is None else float(threshold)
+        self.motion_thresholds = _motion_thresholds(motion_thresholds)
         self.path = path
         self.templates = None if templates is None else np.asarray(templates, dtype=np.float16)
 
@@ -146,10 +150,12 @@ class MotionDatabase:
 
     # -- adding and removing entries -------------------------------------------
     def _refit(self, templates, entries):
-        return build_database(templates, entries, template=self.template,
-                              n_components=self.eigenspace.n_components,
-                              n_digits=self.index.n_digits, n_sections=self.index.n_sections,
-                              leaf_size=self.index.leaf_size, threshold=self.threshold)
+        db = build_database(templates, entries, template=self.template,
+                            n_components=self.eigenspace.n_components,
+                            n_digits=self.index.n_digits, n_sections=self.index.n_sections,
+                            leaf_size=self.index.leaf_size, threshold=self.threshold)
+        db.motion_thresholds = dict(self.motion_thresholds)
+        return db
 
     def with_entries(self, templates, entries, template_params=None):
         """A new database with ``entries`` added: eigenspace refit over all templates.
@@ -236,6 +242,7 @@ class MotionDatabase:
             "index": {"n_digits": q.n_digits_, "n_sections": q.n_sections_,
                       "leaf_size": int(self.index.leaf_size)},
             "threshold": self.threshold,
+            "motion_thresholds": self.motion_thresholds,
         }
         conn.execute("CREATE TABLE meta (name TEXT PRIMARY KEY, value TEXT NOT NULL)")
         conn.executemany("INSERT INTO meta VALUES (?, ?)",
@@ -329,8 +336,12 @@ class MotionDatabase:
         if templates is not None and templates.shape != (len(entries), template.n_features):
             raise DatabaseError(f"{path}: stored templates have shape {templates.shape}, expected "
                                 f"({len(entries)}, {template.n_features})")
+        try:
+            motion_thresholds = _motion_thresholds(meta.get("motion_thresholds"))
+        except InputError as exc:
+            raise DatabaseError(f"{path}: {exc}") from None
         return cls(template, eigenspace, index, entries, threshold=meta.get("threshold"),
-                   path=str(path), templates=templates)
+                   path=str(path), templates=templates, motion_thresholds=motion_thresholds)
 
     def close(self):
         """Close the SQLite connection held for cell lookups."""
@@ -361,6 +372,20 @@ def _check_header(path):
         raise DatabaseError(f"{path}: empty file, not a motion database")
     if head != _SQLITE_MAGIC:
         raise DatabaseError(f"{path}: not an Eigenmotion motion database (not an SQLite file)")
+
+
+def _motion_thresholds(values):
+    """Validated {motion id: positive float} (an empty dict for None)."""
+    if values is None:
+        return {}
+    if not isinstance(values, dict):
+        raise InputError(f"motion thresholds must be a mapping of motion to distance, got {values!r}")
+    out = {}
+    for motion, t in values.items():
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not float(t) > 0:
+            raise InputError(f"the threshold of {motion!r} must be a positive distance, got {t!r}")
+        out[str(motion)] = float(t)
+    return out
 
 
 def build_database(templates, entries, template=None, n_components=0.95, n_digits=8,

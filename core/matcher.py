@@ -3,7 +3,9 @@
 The patent accepts the nearest database point when its distance is smaller
 than a threshold; otherwise the motion is not one the database knows. Here
 that answer is first-class (``motion == "unknown"``), and so is a clip with no
-motion at all (``motion == "still"``).
+motion at all (``motion == "still"``). The threshold is the nearest motion's
+own where the database stores one (:func:`view_thresholds`, what a build
+calibrates on its camera ring), else the database's one for all motions.
 """
 
 from dataclasses import dataclass
@@ -13,7 +15,8 @@ import numpy as np
 from .errors import InputError, StillMotionError
 from .validation import check_positive_int
 
-__all__ = ["UNKNOWN", "STILL", "Match", "Matcher", "calibrate_threshold", "view_threshold"]
+__all__ = ["UNKNOWN", "STILL", "Match", "Matcher", "calibrate_threshold", "view_threshold",
+           "view_thresholds"]
 
 UNKNOWN = "unknown"
 STILL = "still"
@@ -34,6 +37,9 @@ class Match:
         Euclidean distance in the eigenspace to the nearest entry (0.0 for "still").
     accepted : bool
         ``distance < threshold`` (True for "still").
+    threshold : float
+        The acceptance distance applied: the nearest motion's (``inf`` when
+        none is set, 0.0 for "still").
     candidates : tuple of (str, float)
         Best distance of each motion among the nearest entries, ascending.
     nearest : str
@@ -51,6 +57,7 @@ class Match:
     distance: float
     accepted: bool
     candidates: tuple
+    threshold: float = 0.0
     nearest: str = ""
     entry_id: int = -1
     margin: float = 0.0
@@ -63,8 +70,10 @@ class Matcher:
     ----------
     database : MotionDatabase
     threshold : float or None
-        Acceptance distance; None uses ``database.threshold``, and if that is
-        None too every nearest motion is accepted.
+        Acceptance distance for every motion. None uses the database's: the
+        nearest motion's own (``database.motion_thresholds``), else
+        ``database.threshold``; if neither is set, every nearest motion is
+        accepted.
     n_neighbours : int, default 32
         Entries retrieved per query; the candidate list is drawn from them.
     mode : {"exact", "approximate"}, default "exact"
@@ -79,9 +88,15 @@ class Matcher:
 
     @property
     def threshold_(self):
-        """The acceptance distance in force (``inf`` when none is set)."""
+        """The global acceptance distance in force (``inf`` when none is set)."""
         t = self.threshold if self.threshold is not None else self.database.threshold
         return float("inf") if t is None else float(t)
+
+    def threshold_for(self, motion):
+        """The acceptance distance applied when ``motion`` is the nearest (``inf``: none)."""
+        if self.threshold is None and motion in self.database.motion_thresholds:
+            return float(self.database.motion_thresholds[motion])
+        return self.threshold_
 
     def match(self, template):
         """Match one template vector of shape (size * size,)."""
@@ -111,7 +126,8 @@ class Matcher:
             if i >= 0:
                 best.setdefault(entries[i].motion, float(d))
         nearest = entries[ids[0]]
-        accepted = float(dist[0]) < self.threshold_
+        threshold = self.threshold_for(nearest.motion)
+        accepted = float(dist[0]) < threshold
         others = [d for m, d in best.items() if m != nearest.motion]
         valid = dist[ids >= 0]
         runner_up = others[0] if others else float(valid[-1])
@@ -121,6 +137,7 @@ class Matcher:
             distance=float(dist[0]),
             accepted=accepted,
             candidates=tuple(best.items()),
+            threshold=threshold,
             nearest=nearest.motion,
             entry_id=int(ids[0]),
             margin=runner_up - float(dist[0]),
@@ -182,21 +199,53 @@ def view_threshold(coordinates, entries, quantile=0.95):
     float or None
         None when no motion has two views (nothing to calibrate on).
     """
+    spreads = _view_spreads(coordinates, entries)
+    nearest = np.concatenate(list(spreads.values())) if spreads else np.empty(0)
+    if not nearest.size:
+        return None
+    return calibrate_threshold(nearest, quantile=quantile)
+
+
+def view_thresholds(coordinates, entries, quantile=0.95):
+    """One ring-calibrated acceptance distance per motion (:func:`view_threshold` per motion).
+
+    Motions spread differently over the ring: a walk seen from the side and
+    from the front are far apart, a fall's views are close. One threshold for
+    all is set by the widest-spread motions and accepts near-misses of the
+    compact ones; a threshold per motion accepts ``quantile`` of each motion's
+    own between-view distances.
+
+    Parameters
+    ----------
+    coordinates : array-like of float, shape (n, k)
+    entries : sequence of Entry, length n
+    quantile : float, default 0.95
+
+    Returns
+    -------
+    dict of str to float
+        Motion id → threshold; motions filmed from one view only are absent
+        (the matcher falls back to the database's global threshold for them).
+    """
+    return {motion: calibrate_threshold(d, quantile=quantile)
+            for motion, d in _view_spreads(coordinates, entries).items() if d.size}
+
+
+def _view_spreads(coordinates, entries):
+    """Motion id → distances of each entry to its motion's nearest entry from another view."""
     X = np.asarray(coordinates, dtype=np.float64)
     if X.ndim != 2 or X.shape[0] != len(entries):
         raise InputError(f"coordinates of shape {X.shape} do not match {len(entries)} entries")
     motions = np.array([e.motion for e in entries])
     views = np.array([(e.azimuth_deg, e.elevation_deg) for e in entries])
-    nearest = []
+    spreads = {}
     for motion in np.unique(motions):
         idx = np.flatnonzero(motions == motion)
         d = np.linalg.norm(X[idx, None, :] - X[None, idx, :], axis=2)
         other = (views[idx, None, :] != views[None, idx, :]).any(axis=2)
         d = np.where(other, d, np.inf).min(axis=1)
-        nearest.extend(d[np.isfinite(d)])
-    if not nearest:
-        return None
-    return calibrate_threshold(nearest, quantile=quantile)
+        spreads[str(motion)] = d[np.isfinite(d)]
+    return spreads
 
 
 def _distances(values, name):

@@ -24,7 +24,8 @@ def summarise_database(path):
         JSON-friendly: ``path``, ``entries``, ``motions`` (id → entry count),
         ``views`` (distinct camera directions), ``n_components``,
         ``explained_variance`` (fraction kept), ``template`` (parameters),
-        ``index`` (key digits and sections) and ``threshold``.
+        ``index`` (key digits and sections), ``threshold`` and
+        ``motion_thresholds`` (motion id → threshold, may be empty).
 
     Raises
     ------
@@ -43,6 +44,7 @@ def summarise_database(path):
             "template": db.template.get_params(),
             "index": {"n_digits": quantiser.n_digits_, "n_sections": quantiser.n_sections_},
             "threshold": db.threshold,
+            "motion_thresholds": dict(sorted(db.motion_thresholds.items())),
         }
 
 
@@ -58,6 +60,7 @@ def format_summary(summary):
     threshold = "none (nearest motion always accepted)" if summary["threshold"] is None \
         else f"{summary['threshold']:.4g}"
     motions = ", ".join(f"{m} ({n})" for m, n in summary["motions"].items())
+    per = ", ".join(f"{m} {t:.3g}" for m, t in summary.get("motion_thresholds", {}).items())
     return "\n".join([
         f"Motion database: {summary['path']}",
         f"  entries: {summary['entries']} from {summary['views']} views",
@@ -68,5 +71,6 @@ def format_summary(summary):
         f"{t['phases']} phase{'s' if t['phases'] != 1 else ''}, filter {t['filter'] or 'none'}",
         f"  B-tree key: {summary['index']['n_digits']} digits x "
         f"{summary['index']['n_sections']} sections",
-        f"  threshold: {threshold}",
+        f"  threshold: {threshold}" + (" (motions without their own)" if per else ""),
+        *([f"  per motion: {per}"] if per else []),
     ])

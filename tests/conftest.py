@@ -82,7 +82,7 @@ def render_footage(registered):
     """
     from eigenmotion.addon.synthetic_footage import render_avatar_footage
 
-    def render(motion, path, azimuth=22.5, elevation=15.0):
+    def render(motion, path, azimuth=15.0, elevation=15.0):
         n, (first, _) = render_avatar_footage(motion, path, azimuth, elevation)
         return n, first
     return render
@@ -90,12 +90,12 @@ def render_footage(registered):
 
 @pytest.fixture(scope="module")
 def capture_db(registered, tmp_path_factory):
-    """A small database of CAPTURE_MOTIONS (8 azimuths x 2 elevations)."""
+    """A small database of CAPTURE_MOTIONS on the default ring (12 azimuths x 2 elevations)."""
     from eigenmotion import cli
 
     path = tmp_path_factory.mktemp("capture") / "small.sqlite"
     assert cli.main(["build", "--out", str(path), "--actions", ",".join(CAPTURE_MOTIONS),
-                     "--azimuths", "8", "--elevations", "0,30", "--resolution", "128",
+                     "--azimuths", "12", "--elevations", "0,30", "--resolution", "128",
                      "--quiet"]) == 0
     registered.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     return path

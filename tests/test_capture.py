@@ -8,7 +8,7 @@ import pytest
 from conftest import CAPTURE_MOTIONS as MOTIONS  # the motions of the capture_db fixture
 
 from eigenmotion import cli
-from eigenmotion.core import DatabaseError, InputError
+from eigenmotion.core import DatabaseError, InputError, MotionDatabase
 from eigenmotion.core.capture_service import capture_video
 
 
@@ -22,6 +22,9 @@ def test_pick_up_footage_is_captured_as_pick_up(blend, capture_db, render_footag
     doc = json.loads(out.read_text())
     assert set(doc) == {"video", "fps", "frame_count", "database", "segments"}
     assert doc["fps"] == pytest.approx(30.0) and doc["frame_count"] == n
+    with MotionDatabase.load(capture_db) as db:
+        thresholds = db.motion_thresholds
+    assert sorted(thresholds) == sorted(MOTIONS)
     segs = doc["segments"]
     assert segs[0]["start_frame"] == 0 and segs[-1]["end_frame"] == n - 1
     for a, b in zip(segs, segs[1:]):
@@ -32,6 +35,11 @@ def test_pick_up_footage_is_captured_as_pick_up(blend, capture_db, render_footag
         assert set(s["view"]) == {"azimuth_deg", "elevation_deg"}
         assert all(set(c) == {"motion", "distance"} for c in s["candidates"])
         assert s["motion"] in MOTIONS + ("unknown", "still")
+        # Each segment reports the threshold it was judged by: its nearest motion's own.
+        nearest = s["motion"] if s["accepted"] else None
+        if nearest not in (None, "still"):
+            assert s["threshold"] == pytest.approx(thresholds[nearest])
+            assert s["distance"] < s["threshold"]
     motion_frames = range(still, n - still)
     covered = {}
     for s in segs:
@@ -67,7 +75,7 @@ def test_nobody_in_view_and_bad_files(blend, capture_db, tmp_path):
 
 def test_image_sequence_folder(blend, capture_db, render_footage, tmp_path):
     video = tmp_path / "walk.avi"
-    render_footage("walk", video, azimuth=67.5)
+    render_footage("walk", video, azimuth=75.0)
     folder = tmp_path / "walk_frames"
     folder.mkdir()
     cap = cv2.VideoCapture(str(video))

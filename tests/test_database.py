@@ -11,8 +11,10 @@ from eigenmotion.core.database import SCHEMA_VERSION
 @pytest.fixture(scope="module")
 def db(synthetic_db_inputs):
     mt, X, entries = synthetic_db_inputs
-    return build_database(X, entries, template=mt, n_components=0.95, n_digits=6, n_sections=5,
-                          threshold=0.4)
+    db = build_database(X, entries, template=mt, n_components=0.95, n_digits=6, n_sections=5,
+                        threshold=0.4)
+    db.motion_thresholds = {"walk": 0.3, "wave": 0.5}
+    return db
 
 
 @pytest.fixture
@@ -26,6 +28,7 @@ def test_round_trip_keeps_everything(db, saved, synthetic_db_inputs):
         assert back.entries == tuple(entries)
         assert back.template.get_params() == db.template.get_params()
         assert back.threshold == 0.4 and back.path == str(saved)
+        assert back.motion_thresholds == db.motion_thresholds == {"walk": 0.3, "wave": 0.5}
         for name in ("mean_", "components_", "explained_variance_", "explained_variance_ratio_"):
             got, want = getattr(back.eigenspace, name), getattr(db.eigenspace, name)
             assert got.dtype == np.float32
@@ -37,6 +40,15 @@ def test_round_trip_keeps_everything(db, saved, synthetic_db_inputs):
             np.testing.assert_array_equal(a, b)
         assert back.motions == sorted({e.motion for e in entries})
         assert "112 entries" in repr(back)
+
+
+def test_a_file_saved_before_motion_thresholds_loads_with_none(saved):
+    conn = sqlite3.connect(saved)
+    conn.execute("DELETE FROM meta WHERE name = 'motion_thresholds'")
+    conn.commit()
+    conn.close()
+    with MotionDatabase.load(saved) as back:
+        assert back.motion_thresholds == {} and back.threshold == 0.4
 
 
 def test_a_file_saved_before_phases_loads_with_one_overlay(tmp_path):
@@ -138,6 +150,12 @@ def test_bad_files_give_one_clear_error(saved, tmp_path):
     write_other(older, "UPDATE meta SET value = '1' WHERE name = 'schema_version'")
     cases["older.sqlite"] = "schema version 1, but this Eigenmotion reads version 2; rebuild"
 
+    bad_thresholds = tmp_path / "thresholds.sqlite"
+    bad_thresholds.write_bytes(data)
+    write_other(bad_thresholds, """UPDATE meta SET value = '{"walk": -1}'
+                                   WHERE name = 'motion_thresholds'""")
+    cases["thresholds.sqlite"] = "the threshold of 'walk' must be a positive distance, got -1"
+
     empty_db = tmp_path / "noentries.sqlite"
     empty_db.write_bytes(data)
     write_other(empty_db, "DELETE FROM entries; DELETE FROM points;")
@@ -164,3 +182,13 @@ def test_build_input_checks(synthetic_db_inputs):
         Entry("walk", fps=0)
     with pytest.raises(InputError, match="frame range 5-2 is reversed"):
         Entry("walk", frame_start=5, frame_end=2)
+
+
+def test_refits_keep_the_stored_thresholds(db, synthetic_db_inputs):
+    # Adding or removing entries refits the eigenspace but keeps what the build calibrated.
+    _, X, entries = synthetic_db_inputs
+    grown = db.with_entries(X[:2], entries[:2])
+    shrunk = db.without_entries([0, 1])
+    for refit in (grown, shrunk):
+        assert refit.threshold == 0.4 and refit.motion_thresholds == {"walk": 0.3, "wave": 0.5}
+        assert refit.motion_thresholds is not db.motion_thresholds

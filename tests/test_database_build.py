@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from eigenmotion import cli
-from eigenmotion.core import CancelledError, InputError, MotionDatabase, view_threshold
+from eigenmotion.core import CancelledError, InputError, MotionDatabase, view_threshold, view_thresholds
 from eigenmotion.core.camera import PinholeCamera, ring_poses
 from eigenmotion.core.raster import ClosedMeshRasteriser, rasterise_views
 
@@ -126,6 +126,9 @@ def test_operator_and_cli_build_identical_databases(blend, tmp_path):
         assert a.template.get_params() == b.template.get_params() and a.template.phases == 2
         # Both calibrate the acceptance distance on the ring by default.
         assert a.threshold == b.threshold == view_threshold(a.coordinates(), a.entries)
+        assert a.motion_thresholds == b.motion_thresholds \
+            == view_thresholds(a.coordinates(), a.entries)
+        assert sorted(a.motion_thresholds) == ["cover_head", "fall", "walk"]
         np.testing.assert_array_equal(a.coordinates(), b.coordinates())
         np.testing.assert_array_equal(a.eigenspace.components_, b.eigenspace.components_)
         assert {e.motion for e in a.entries} == {"walk", "fall", "cover_head"}
@@ -267,6 +270,7 @@ def test_build_threshold_choices(blend, tmp_path, arg, stored):
     assert cli.main(small_build_args(out) + ["--threshold", arg]) == 0
     with MotionDatabase.load(out) as db:
         assert db.threshold == stored
+        assert db.motion_thresholds == {}  # a set distance (or none) applies to every motion
 
 
 @pytest.mark.parametrize("arg, message", [

@@ -133,7 +133,7 @@ def test_capture_operator_stores_segments_and_rekeys_overrides(blend, capture_db
     bpy = blend
     db = capture_db
     video = tmp_path / "walk.avi"
-    render_footage("walk", video, azimuth=67.5)
+    render_footage("walk", video, azimuth=75.0)
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
     s = bpy.context.scene.eigenmotion
     with pytest.raises(RuntimeError, match="Choose the footage"):
@@ -142,6 +142,16 @@ def test_capture_operator_stores_segments_and_rekeys_overrides(blend, capture_db
     s.plate_path = str(video.with_suffix(".plate.png"))
     assert bpy.ops.eigenmotion.capture_footage() == {"FINISHED"}
     assert len(s.segments) >= 1 and "keyed onto" in s.capture_status
+    # The list shows each segment's distance against its nearest motion's own threshold.
+    from eigenmotion.core import MotionDatabase
+
+    with MotionDatabase.load(db) as loaded:
+        own = loaded.motion_thresholds
+    judged = [i for i in s.segments if i.accepted and i.motion != "still"]
+    assert judged
+    for item in judged:
+        assert item.threshold == pytest.approx(own[item.motion], rel=1e-6)
+        assert item.distance < item.threshold
     # A preview per segment: footage template above the matched database template, each
     # motion (left: first half, second half of the window) beside posture (right).
     image = bpy.data.images["EM_preview_00"]

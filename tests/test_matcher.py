@@ -8,6 +8,7 @@ from eigenmotion.core import (
     build_database,
     calibrate_threshold,
     view_threshold,
+    view_thresholds,
 )
 from eigenmotion.core.synthetic import MOTIONS, render_clip
 
@@ -130,3 +131,41 @@ def test_view_threshold_needs_two_views_of_a_motion(known_db):
     assert view_threshold(X[one_view], [entries[i] for i in one_view]) is None
     with pytest.raises(InputError, match=r"coordinates of shape \(3, 2\) do not match 96 entries"):
         view_threshold(np.zeros((3, 2)), entries)
+
+
+def test_view_thresholds_one_per_motion(known_db):
+    # Brute force per motion: the same quantile of that motion's own between-view distances.
+    X, entries = known_db.coordinates(), known_db.entries
+    per = view_thresholds(X, entries)
+    assert sorted(per) == known_db.motions
+    for motion, t in per.items():
+        idx = [i for i, e in enumerate(entries) if e.motion == motion]
+        nearest = [min(np.linalg.norm(X[i] - X[j]) for j in idx
+                       if (entries[j].azimuth_deg, entries[j].elevation_deg)
+                       != (entries[i].azimuth_deg, entries[i].elevation_deg)) for i in idx]
+        assert t == pytest.approx(calibrate_threshold(nearest), rel=1e-6)
+    # Motions spread differently over the ring, so one threshold does not fit all of them.
+    assert max(per.values()) > 1.2 * min(per.values())
+    one_view = [i for i, e in enumerate(entries) if (e.azimuth_deg, e.elevation_deg) == (0.0, 0.0)]
+    assert view_thresholds(X[one_view], [entries[i] for i in one_view]) == {}
+
+
+def test_matcher_applies_the_nearest_motions_own_threshold(known_db, rng):
+    import copy
+
+    db = copy.copy(known_db)
+    db.threshold = 10.0
+    clip = held_out_clip("walk", rng)
+    free = Matcher(db).match_silhouettes(clip)
+    assert free.accepted and free.threshold == 10.0
+    # The nearest motion's own threshold wins over the global one ...
+    db.motion_thresholds = {free.nearest: free.distance * 0.5}
+    strict = Matcher(db).match_silhouettes(clip)
+    assert (strict.motion, strict.nearest, strict.accepted) == ("unknown", free.nearest, False)
+    assert strict.threshold == pytest.approx(free.distance * 0.5)
+    # ... other motions' do not apply to it, and an explicit threshold overrides them all.
+    db.motion_thresholds = {m: 1e-6 for m in db.motions if m != free.nearest}
+    assert Matcher(db).match_silhouettes(clip).accepted
+    db.motion_thresholds = {free.nearest: free.distance * 0.5}
+    forced = Matcher(db, threshold=free.distance * 2).match_silhouettes(clip)
+    assert forced.accepted and forced.threshold == pytest.approx(free.distance * 2)
