@@ -113,11 +113,12 @@ def main(argv=None):
         hits = sum(a == motion for a in answers)
         print(f"{motion:<18} {len(rows):>5} {hits / len(rows):6.2f}  {', '.join(answers)}")
     print("-" * 60)
-    print(f"{'thresholds':<12} {'top-1':>6} {'unknown: left-out':>18} {'known':>6} {'ROC AUC':>8}")
+    print(f"{'thresholds':<12} {'top-1':>6} {'unknown left-out':>17} {'unknown known':>14} "
+          f"{'ROC AUC':>8}")
     for scheme in ("per motion", "one for all"):
         top1, u_out, u_known, n_out, n_known, area = summarise(by_scheme[scheme])
-        print(f"{scheme:<12} {top1:6.2f} {f'{u_out} of {n_out}':>18} "
-              f"{f'{u_known} of {n_known}':>6} {area:8.3f}")
+        print(f"{scheme:<12} {top1:6.2f} {f'{u_out} of {n_out}':>17} "
+              f"{f'{u_known} of {n_known}':>14} {area:8.3f}")
 
 
 if __name__ == "__main__":
