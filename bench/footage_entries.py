@@ -21,10 +21,9 @@ so entries record (0°, 30°). Fall events are scored as in ``bench-capture``.
 
 Finding (make bench-footage, tables in the README): entries from the same
 room's other videos, daily life included, remove every false alarm (video-out
-fall+daily: precision 1.000, F1 0.921 → 0.928) at the cost of 3 missed falls;
+fall+daily: precision 1.000) but miss 3 more falls (F1 0.933 → 0.928);
 entries from the other room do not help (0.754 with daily life, 0.857
-without), and fall entries alone trade precision for recall (video-out
-0.835).
+without), and fall entries alone add false alarms (video-out 0.846).
 
 Usage: python -m bench.footage_entries [--db build/demo/library.sqlite]
 """

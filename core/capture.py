@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError, StillMotionError
-from .matcher import STILL, Matcher
+from .matcher import STILL, UNKNOWN, Matcher
 from .template import MotionTemplate
 
 __all__ = ["Segment", "WindowMatch", "CaptureAnalyzer", "segments_to_json"]
@@ -182,7 +182,7 @@ class CaptureAnalyzer:
                 runs[-1][2].append(int(chosen[f]))
             else:
                 runs.append([f, f, [int(chosen[f])]])
-        runs = self._merge_short(runs)
+        runs = self._bridge(self._merge_short(runs))
         segments = []
         for a, b, ids in runs:
             w = min((self.windows[i] for i in set(ids)), key=lambda x: x.distance)
@@ -191,6 +191,41 @@ class CaptureAnalyzer:
                                     threshold, w.accepted, w.view, w.candidates,
                                     w.entry_id, w.thumbnail))
         return segments
+
+    def _bridge(self, runs):
+        """Join two runs of one motion across an "unknown" run whose nearest motion is theirs.
+
+        Clutter or a lamp can push a few windows in the middle of one motion
+        over its threshold: a fall then comes out fall, unknown (nearest: fall),
+        fall, which keys the fall twice and counts as two events. The frames in
+        between were still nearest that motion, so they are the same
+        performance; an unknown run nearest another motion, or beside another
+        motion, stays.
+        """
+        out = []
+        k = 0
+        while k < len(runs):
+            run = runs[k]
+            if out and k + 1 < len(runs) and self._label(run) == UNKNOWN:
+                motion, after = self._label(out[-1]), runs[k + 1]
+                if (motion not in (UNKNOWN, STILL) and self._label(after) == motion
+                        and self._nearest(run) == motion):
+                    # The segment keeps the accepted windows' ids for its distance and view.
+                    out[-1][1] = after[1]
+                    out[-1][2].extend(after[2])
+                    k += 2
+                    continue
+            out.append(run)
+            k += 1
+        return out
+
+    def _label(self, run):
+        return self.windows[run[2][0]].motion
+
+    def _nearest(self, run):
+        """Nearest motion of a run's nearest window (its label unless unknown)."""
+        w = min((self.windows[i] for i in set(run[2])), key=lambda x: x.distance)
+        return w.candidates[0][0] if w.candidates else w.motion
 
     def _merge_short(self, runs):
         """Fold runs shorter than ``min_segment`` into the more confident neighbour."""

@@ -80,3 +80,31 @@ def test_streaming_feed_checks(analyzer_factory, synthetic_db_inputs):
         an.segments()
     with pytest.raises(InputError, match="fps must be positive"):
         CaptureAnalyzer(an.database, 0.0)
+
+
+def unknown(start, end, nearest, distance=0.7):
+    """A rejected window whose nearest motion is ``nearest``."""
+    return WindowMatch(start, end, "unknown", distance, False, (0.0, 0.0),
+                       ((nearest, distance), ("jump", distance + 0.2)), margin=0.2)
+
+
+def test_an_unknown_gap_nearest_the_same_motion_is_bridged(analyzer_factory):
+    # Fall, a stretch over the fall's threshold but still nearest the fall, fall: one fall.
+    an = analyzer_factory([w(0, 39, "fall", 0.3), unknown(40, 59, "fall"),
+                           w(60, 79, "fall", 0.4), unknown(80, 99, "fall")])
+    segs = an.segments()
+    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
+        [("fall", 0, 79), ("unknown", 80, 99)]
+    # The joined segment reports its accepted windows: distance 0.3, not the gap's 0.7.
+    assert (segs[0].distance, segs[0].accepted) == (0.3, True)
+
+
+@pytest.mark.parametrize("windows", [
+    # nearest another motion: a different performance in between
+    [w(0, 39, "fall", 0.3), unknown(40, 59, "walk"), w(60, 99, "fall", 0.4)],
+    # nearest the fall, but a walk follows
+    [w(0, 39, "fall", 0.3), unknown(40, 59, "fall"), w(60, 99, "walk", 0.4)],
+])
+def test_other_unknown_gaps_stay(analyzer_factory, windows):
+    segs = analyzer_factory(windows).segments()
+    assert [s.motion for s in segs] == [windows[0].motion, "unknown", windows[2].motion]
