@@ -10,6 +10,8 @@ frame did) — and runs of equal labels become segments. The margin, not the
 raw distance, decides because windows of different lengths and contents sit
 at different distances from everything: a long window over walking and a fall
 is near walk *and* near fall, a short one over the fall alone is clearly fall.
+Runs too short to be a motion fold into a neighbour, and an "unknown" run
+between two runs of one motion that is still nearest that motion joins them.
 Silhouettes are kept only for the longest window, so memory does not grow with
 the video.
 """
