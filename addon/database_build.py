@@ -301,8 +301,9 @@ def iter_build(options):
                             n_sections=options.n_sections)
         if options.threshold == "views":
             # Per motion, with the all-motion value as the fallback for motions seen once.
-            db.threshold = view_threshold(db.coordinates(), db.entries)
-            db.motion_thresholds = view_thresholds(db.coordinates(), db.entries)
+            coords = db.coordinates()
+            db.threshold = view_threshold(coords, db.entries)
+            db.motion_thresholds = view_thresholds(coords, db.entries)
         elif options.threshold is not None:
             db.threshold = float(options.threshold)
         path = db.save(output)

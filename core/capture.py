@@ -187,7 +187,7 @@ class CaptureAnalyzer:
         runs = self._bridge(self._merge_short(runs))
         segments = []
         for a, b, ids in runs:
-            w = min((self.windows[i] for i in set(ids)), key=lambda x: x.distance)
+            w = self._nearest_window(ids)
             threshold = w.threshold if w.motion != STILL else self.matcher.threshold_
             segments.append(Segment(w.motion, a + self._first, b + self._first, w.distance,
                                     threshold, w.accepted, w.view, w.candidates,
@@ -224,9 +224,13 @@ class CaptureAnalyzer:
     def _label(self, run):
         return self.windows[run[2][0]].motion
 
+    def _nearest_window(self, ids):
+        """The window of ``ids`` nearest the database (what a segment reports)."""
+        return min((self.windows[i] for i in set(ids)), key=lambda x: x.distance)
+
     def _nearest(self, run):
         """Nearest motion of a run's nearest window (its label unless unknown)."""
-        w = min((self.windows[i] for i in set(run[2])), key=lambda x: x.distance)
+        w = self._nearest_window(run[2])
         return w.candidates[0][0] if w.candidates else w.motion
 
     def _merge_short(self, runs):
