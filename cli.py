@@ -21,7 +21,7 @@ __all__ = ["main", "build_parser"]
 
 
 def _cmd_info(args):
-    from .core.summary import format_summary, summarise_database
+    from .core.method.summary import format_summary, summarise_database
 
     summary = summarise_database(args.database)
     print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
@@ -53,7 +53,7 @@ def _names(text):
 
 def build_options(args):
     """:class:`BuildOptions` from parsed ``build`` arguments (shared with the operator's test)."""
-    from .addon.database_build import BuildOptions
+    from .addon.services.database_build import BuildOptions
 
     template = {"size": args.size, "step": args.step, "phases": args.phases,
                 "filter": None if args.filter == "none" else args.filter}
@@ -71,7 +71,7 @@ def build_options(args):
 def _cmd_build(args):
     import bpy
 
-    from .addon.database_build import build
+    from .addon.services.database_build import build
 
     if args.open:
         bpy.ops.wm.open_mainfile(filepath=args.open)
@@ -86,14 +86,14 @@ def _cmd_build(args):
 
 
 def _cmd_capture(args):
-    from .core.capture_service import capture_video, write_json
+    from .core.footage.service import capture_video, write_json
 
     plate = _read_plate(args.plate)
     keyed = None
     if args.armature:
         import bpy
 
-        from .addon.capture_keying import capture_onto
+        from .addon.services.capture_keying import capture_onto
 
         if args.open:
             bpy.ops.wm.open_mainfile(filepath=args.open)
@@ -103,7 +103,7 @@ def _cmd_capture(args):
                                             nla=args.nla)
         seconds = time.perf_counter() - t0
         if args.bvh:
-            from .addon.bvh_export import export_bvh
+            from .addon.services.bvh_export import export_bvh
 
             export_bvh(args.armature, args.bvh)
         if args.blend:
@@ -144,7 +144,7 @@ def _frames(text):
 
 
 def _read_plate(path):
-    from .core.footage import read_plate
+    from .core.footage.silhouettes import read_plate
 
     return read_plate(path) if path else None
 
@@ -157,8 +157,8 @@ def _pair(text):
 
 
 def footage_clips(args):
-    """:class:`~.core.footage_entries.FootageClip` list from ``add-footage`` arguments."""
-    from .core.footage_entries import FootageClip, read_clip_csv
+    """:class:`~.core.footage.entries.FootageClip` list from ``add-footage`` arguments."""
+    from .core.footage.entries import FootageClip, read_clip_csv
 
     if args.csv:
         if args.videos or args.motion:
@@ -183,17 +183,15 @@ def _clip_progress():
     """Print a line when a new clip starts, and when the refit begins."""
     shown = set()
 
-    def show(step):
-        done, total = int(step[0]), step[1]
-        if done not in shown:
-            shown.add(done)
-            print(f"clip {done + 1}/{total}" if done < total else
-                  "refitting the eigenspace and the B-tree", flush=True)
+    def show(progress):
+        if progress.message not in shown:
+            shown.add(progress.message)
+            print(progress.message, flush=True)
     return show
 
 
 def _cmd_add_footage(args):
-    from .core.footage_entries import add_footage, list_takes
+    from .core.footage.entries import add_footage, list_takes
 
     db = add_footage(args.db, footage_clips(args), plate=_read_plate(args.plate),
                      progress=None if args.quiet else _clip_progress())
@@ -205,7 +203,7 @@ def _cmd_add_footage(args):
 
 def _cmd_entries(args):
     from .core import MotionDatabase
-    from .core.footage_entries import list_takes
+    from .core.footage.entries import list_takes
 
     with MotionDatabase.load(args.db) as db:
         takes = list_takes(db)
@@ -221,7 +219,7 @@ def _cmd_entries(args):
 
 
 def _cmd_remove_footage(args):
-    from .core.footage_entries import list_takes, remove_takes
+    from .core.footage.entries import list_takes, remove_takes
 
     db = remove_takes(args.db, args.takes)
     print(f"{args.db}: removed take(s) {', '.join(map(str, args.takes))}; {len(db)} entries, "

@@ -1,7 +1,7 @@
 """``make demo`` / ``./eigenmotion demo``: the core pipeline end to end.
 
 Until the Blender database build and footage capture land, the demo runs the
-patent's method on procedurally drawn stick figures (:mod:`.core.synthetic`):
+patent's method on procedurally drawn stick figures (:mod:`.core.generated.synthetic`):
 
 1. a ring of 12 azimuths × 2 elevations films six motions (one more motion,
    ``raise_arms``, is kept out of the database to show "unknown");
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .core import Entry, Matcher, MotionDatabase, MotionTemplate, build_database, calibrate_threshold
-from .core.summary import format_summary, summarise_database
-from .core.synthetic import MOTIONS, render_clip
+from .core.generated.synthetic import MOTIONS, render_clip
+from .core.method.summary import format_summary, summarise_database
 
 __all__ = ["DemoResult", "run_demo"]
 

@@ -22,9 +22,9 @@ def _setup(resolution):
     import bpy
     import mathutils
 
-    from eigenmotion.addon import avatar_build as ab
-    from eigenmotion.addon.database_build import ASSET_BLEND
-    from eigenmotion.core.camera import PinholeCamera, ring_poses
+    from eigenmotion.addon.services import avatar as ab
+    from eigenmotion.addon.services.database_build import ASSET_BLEND
+    from eigenmotion.core.render.camera import PinholeCamera, ring_poses
 
     bpy.ops.wm.open_mainfile(filepath=str(ASSET_BLEND))
     scene = bpy.context.scene
@@ -49,8 +49,8 @@ def _setup(resolution):
 
 
 def _ours(bpy, ab, scene, body, models, frames, resolution, fast):
-    from eigenmotion.core.camera import project_many
-    from eigenmotion.core.raster import ClosedMeshRasteriser, rasterise_views
+    from eigenmotion.core.render.camera import project_many
+    from eigenmotion.core.render.raster import ClosedMeshRasteriser, rasterise_views
 
     _, tris = ab.mesh_arrays(body.data)
     contour = ClosedMeshRasteriser(tris)
@@ -97,7 +97,7 @@ def _blender(bpy, scene, objs, frames, engine, limit):
 def _library_build(resolution):
     import bpy
 
-    from eigenmotion.addon.database_build import BuildOptions, build
+    from eigenmotion.addon.services.database_build import BuildOptions, build
 
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss

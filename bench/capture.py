@@ -19,7 +19,7 @@ import time
 import cv2
 
 from eigenmotion.core import MotionDatabase
-from eigenmotion.core.capture_service import capture_video
+from eigenmotion.core.footage.service import capture_video
 from tools.package_alias import ROOT
 
 LE2I = ROOT.parent / "shared" / "data" / "le2i"

@@ -19,7 +19,7 @@ import tempfile
 
 import numpy as np
 
-from eigenmotion.core.motion_library import MOTION_IDS
+from eigenmotion.core.avatar.motion_library import MOTION_IDS
 
 LEFT_OUT = ("jump", "wave_both_hands")
 
@@ -55,10 +55,10 @@ def run(azimuths, elevation, mode="both"):
     import bpy
     import cv2
 
-    from eigenmotion.addon.database_build import BuildOptions, build
-    from eigenmotion.addon.synthetic_footage import render_avatar_footage
+    from eigenmotion.addon.services.database_build import BuildOptions, build
     from eigenmotion.core import MotionDatabase
-    from eigenmotion.core.capture_service import capture_video
+    from eigenmotion.core.footage.service import capture_video
+    from tools.avatar_footage import render_avatar_footage
 
     tmp = pathlib.Path(tempfile.mkdtemp())
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)

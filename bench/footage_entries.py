@@ -1,7 +1,7 @@
 """Footage entries on real footage (``make bench-footage``): is the gain real?
 
 Every labelled fall of ``../shared/data/le2i`` is cut into capture windows
-(:mod:`eigenmotion.core.footage_entries`) once. Then three databases are
+(:mod:`eigenmotion.core.footage.entries`) once. Then three databases are
 compared on every video, always with the default (avatar) database inside:
 
 * ``none``      — no footage entries (the ``bench-capture`` baseline);
@@ -37,7 +37,7 @@ import numpy as np
 
 from bench.capture import LE2I, evaluate, print_totals
 from eigenmotion.core import InputError, MotionDatabase
-from eigenmotion.core.footage_entries import footage_templates, window_entries
+from eigenmotion.core.footage.entries import footage_templates, window_entries
 from tools.package_alias import ROOT
 
 DAILY_EVERY = 4

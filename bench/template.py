@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from eigenmotion.core import Entry, Matcher, MotionTemplate, StillMotionError, build_database
-from eigenmotion.core.synthetic import MOTIONS, render_clip
+from eigenmotion.core.generated.synthetic import MOTIONS, render_clip
 
 
 def run(sizes, trials, seed, weighting="recency", mode="both", phases=2):

@@ -28,7 +28,7 @@ def rng():
 def synthetic_db_inputs():
     """Templates and entries of 7 synthetic motions × 8 azimuths × 2 elevations."""
     from eigenmotion.core import Entry, MotionTemplate
-    from eigenmotion.core.synthetic import MOTIONS, render_clip
+    from eigenmotion.core.generated.synthetic import MOTIONS, render_clip
 
     mt = MotionTemplate(size=32)
     templates, entries = [], []
@@ -78,9 +78,9 @@ def render_footage(registered):
     """Render avatar footage: ``render_footage(motion, path, azimuth, elevation) -> (n, first)``.
 
     Heavy body, textured room, sensor noise; the clean plate is written as
-    ``<path>.plate.png`` (see ``addon/synthetic_footage.py``).
+    ``<path>.plate.png`` (see ``tools/avatar_footage.py``).
     """
-    from eigenmotion.addon.synthetic_footage import render_avatar_footage
+    from tools.avatar_footage import render_avatar_footage
 
     def render(motion, path, azimuth=15.0, elevation=15.0):
         n, (first, _) = render_avatar_footage(motion, path, azimuth, elevation)

@@ -69,7 +69,7 @@ def test_operator_and_cli_say_the_same(blend, saved_synthetic_db, capsys):
     assert settings.database_motions == ", ".join(summary["motions"])
     assert settings.database_status == "112 entries, 7 motions, 16 views"
     # Blender's own command-line entry point runs the same main().
-    from eigenmotion.addon import cli_command
+    from eigenmotion.addon.ui import cli_command
 
     assert cli_command.execute(["info", str(saved_synthetic_db), "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == summary

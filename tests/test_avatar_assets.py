@@ -5,8 +5,9 @@ import pathlib
 import numpy as np
 import pytest
 
-from eigenmotion.core import MotionTemplate, rig
-from eigenmotion.core.motion_library import MOTION_IDS
+from eigenmotion.core import MotionTemplate
+from eigenmotion.core.avatar import rig
+from eigenmotion.core.avatar.motion_library import MOTION_IDS
 
 ASSET = pathlib.Path(__file__).resolve().parents[1] / "assets" / "eigenmotion_avatar.blend"
 
@@ -14,7 +15,7 @@ ASSET = pathlib.Path(__file__).resolve().parents[1] / "assets" / "eigenmotion_av
 def open_asset(bpy):
     assert ASSET.is_file(), f"{ASSET} is missing: run `make assets`"
     bpy.ops.wm.open_mainfile(filepath=str(ASSET))
-    from eigenmotion.addon import avatar_build as ab
+    from eigenmotion.addon.services import avatar as ab
 
     return ab, bpy.data.objects[ab.ARMATURE_NAME], bpy.data.objects[ab.BODY_NAME]
 
@@ -116,7 +117,7 @@ def test_body_variants(blend):
 def test_silhouette_is_one_solid_figure_from_every_side(blend, variant):
     import cv2
 
-    from eigenmotion.core.raster import orthographic_view, rasterise_silhouette
+    from eigenmotion.core.render.raster import orthographic_view, rasterise_silhouette
 
     ab, arm, body = open_asset(blend)
     if variant != "Basis":

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from eigenmotion import cli
-from eigenmotion.core import InputError, MotionDatabase, rig
-from eigenmotion.core.retarget import BONE_MAPS, detect_bone_map
+from eigenmotion.core import InputError, MotionDatabase
+from eigenmotion.core.avatar import rig
+from eigenmotion.core.transfer.bvh_to_avatar import BONE_MAPS, detect_bone_map
 
 MOCAP = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "mocap"
 needs_mocap = pytest.mark.skipif(not MOCAP.is_dir(), reason=f"mocap data not found at {MOCAP}")
@@ -56,8 +57,8 @@ def test_detect_bone_map_names_what_is_missing():
 @needs_mocap
 @pytest.mark.parametrize("convention", sorted(TAKES))
 def test_real_takes_retarget_onto_the_avatar(blend, convention):
-    from eigenmotion.addon.bvh_import import read_joint_positions
-    from eigenmotion.core.retarget import retarget_positions
+    from eigenmotion.addon.services.bvh_import import read_joint_positions
+    from eigenmotion.core.transfer.bvh_to_avatar import retarget_positions
 
     _, rel, span = TAKES[convention]
     a, b = (int(x) for x in span.split("-"))
@@ -100,7 +101,7 @@ def test_build_films_real_mocap(blend, tmp_path):
     (TINY_BVH, "maps to no avatar bone"),
 ])
 def test_bad_bvh_files(blend, tmp_path, content, message):
-    from eigenmotion.addon.database_build import BuildOptions, build
+    from eigenmotion.addon.services.database_build import BuildOptions, build
 
     bad = tmp_path / "bad.bvh"
     bad.write_text(content)
@@ -112,7 +113,7 @@ def test_bad_bvh_files(blend, tmp_path, content, message):
 
 
 def test_bvh_spec_errors(blend, tmp_path):
-    from eigenmotion.addon.bvh_import import parse_spec
+    from eigenmotion.addon.services.bvh_import import parse_spec
 
     with pytest.raises(InputError, match="does not exist"):
         parse_spec(str(tmp_path / "missing.bvh"))

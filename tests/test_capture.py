@@ -9,7 +9,7 @@ from conftest import CAPTURE_MOTIONS as MOTIONS  # the motions of the capture_db
 
 from eigenmotion import cli
 from eigenmotion.core import DatabaseError, InputError, MotionDatabase
-from eigenmotion.core.capture_service import capture_video
+from eigenmotion.core.footage.service import capture_video
 
 
 def test_pick_up_footage_is_captured_as_pick_up(blend, capture_db, render_footage, tmp_path):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from eigenmotion.core import InputError, build_database
-from eigenmotion.core.capture import CaptureAnalyzer, WindowMatch
+from eigenmotion.core.footage.capture import CaptureAnalyzer, WindowMatch
 
 
 @pytest.fixture(scope="module")
@@ -16,7 +16,7 @@ def analyzer_factory(synthetic_db_inputs):
         an = CaptureAnalyzer(db, fps, window_seconds=(1.0,), stride_seconds=0.5,
                              min_segment_seconds=0.6)
         an.windows = list(windows)
-        an._first, an._last, an.saw_person = first, last, True
+        an.first, an.last, an.saw_person = first, last, True
         return an
     return make
 

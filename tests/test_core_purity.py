@@ -22,10 +22,11 @@ def imported_roots(source):
             yield node.args[0].value.split(".")[0]
 
 
-@pytest.mark.parametrize("path", sorted(CORE.glob("*.py")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted(CORE.rglob("*.py")),
+                         ids=lambda p: p.relative_to(CORE).as_posix())
 def test_core_module_imports_no_blender(path):
     bad = sorted(set(imported_roots(path.read_text())) & FORBIDDEN)
-    assert not bad, f"{path.name} imports {bad}"
+    assert not bad, f"{path.relative_to(CORE)} imports {bad}"
 
 
 def test_checker_catches_blender_imports():
@@ -34,4 +35,4 @@ def test_checker_catches_blender_imports():
 
 
 def test_core_has_modules():
-    assert len(list(CORE.glob("*.py"))) >= 8
+    assert len(list(CORE.rglob("*.py"))) >= 8

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from eigenmotion.core import DatabaseError, Entry, InputError, MotionDatabase, build_database
-from eigenmotion.core.database import SCHEMA_VERSION
+from eigenmotion.core.method.database import SCHEMA_VERSION
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,7 @@ def test_a_file_saved_before_phases_loads_with_one_overlay(tmp_path):
     # Databases written before templates had phases hold no "phases" parameter; their
     # templates were single overlays, and footage must be compressed the same way.
     from eigenmotion.core import MotionTemplate
-    from eigenmotion.core.synthetic import MOTIONS, render_clip
+    from eigenmotion.core.generated.synthetic import MOTIONS, render_clip
 
     mt = MotionTemplate(size=24, phases=1)
     clips = {m: render_clip(m, 12, 30.0, 0.0, shape=(90, 120)) for m in MOTIONS[:3]}

@@ -8,8 +8,8 @@ import pytest
 
 from eigenmotion import cli
 from eigenmotion.core import CancelledError, InputError, MotionDatabase, view_threshold, view_thresholds
-from eigenmotion.core.camera import PinholeCamera, ring_poses
-from eigenmotion.core.raster import ClosedMeshRasteriser, rasterise_views
+from eigenmotion.core.render.camera import PinholeCamera, ring_poses
+from eigenmotion.core.render.raster import ClosedMeshRasteriser, rasterise_views
 
 ASSET = pathlib.Path(__file__).resolve().parents[1] / "assets" / "eigenmotion_avatar.blend"
 
@@ -62,7 +62,7 @@ def test_silhouettes_match_blender_render(blend, tmp_path):
     """Workbench render (alpha, no anti-aliasing) is the oracle of our rasterisers."""
     import cv2
 
-    from eigenmotion.addon import avatar_build as ab
+    from eigenmotion.addon.services import avatar as ab
 
     bpy = blend
     bpy.ops.wm.open_mainfile(filepath=str(ASSET))
@@ -137,7 +137,7 @@ def test_operator_and_cli_build_identical_databases(blend, tmp_path):
 
 
 def test_cancel_writes_nothing_and_restores_the_scene(blend, tmp_path):
-    from eigenmotion.addon.database_build import BuildOptions, build
+    from eigenmotion.addon.services.database_build import BuildOptions, build
 
     before = scene_state(blend)
     out = tmp_path / "cancelled.sqlite"
@@ -209,7 +209,7 @@ def test_builds_a_non_human_rig(blend, tmp_path):
     ("no_action", "no action named 'Moonwalk' in this file or the bundled library"),
 ])
 def test_bad_input_is_reported_and_nothing_is_left(blend, tmp_path, capsys, case, message):
-    from eigenmotion.addon.database_build import BuildOptions, build
+    from eigenmotion.addon.services.database_build import BuildOptions, build
 
     bpy = blend
     out = tmp_path / "bad.sqlite"
@@ -244,7 +244,7 @@ def test_bad_input_is_reported_and_nothing_is_left(blend, tmp_path, capsys, case
 def test_empty_database_field_uses_the_default_database(blend, tmp_path):
     """No path chosen: Build writes the preferences' default database and Inspect reads it."""
     bpy = blend
-    from eigenmotion.addon import preferences
+    from eigenmotion.addon.ui import preferences
 
     s = bpy.context.scene.eigenmotion
     s.database_path = ""
@@ -278,7 +278,7 @@ def test_build_threshold_choices(blend, tmp_path, arg, stored):
     ("-1", "the threshold must be positive, got -1"),
 ])
 def test_build_threshold_bad_values(blend, tmp_path, capsys, arg, message):
-    from eigenmotion.addon.database_build import BuildOptions, build
+    from eigenmotion.addon.services.database_build import BuildOptions, build
 
     with pytest.raises(SystemExit):
         cli.main(small_build_args(tmp_path / "t.sqlite") + ["--threshold", arg])

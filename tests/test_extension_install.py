@@ -22,7 +22,7 @@ SCRIPT = textwrap.dedent("""
     # Preferences: the default database folder is the extension's user folder, and the
     # sidebar tab can be renamed (the panels move).
     prefs = bpy.context.preferences.addons["bl_ext.user_default.eigenmotion"].preferences
-    addon_prefs = importlib.import_module("bl_ext.user_default.eigenmotion.addon.preferences")
+    addon_prefs = importlib.import_module("bl_ext.user_default.eigenmotion.addon.ui.preferences")
     folder = addon_prefs.database_folder(create=True)
     assert folder.is_dir() and folder.is_relative_to(work / "user"), folder
     assert folder == pathlib.Path(bpy.utils.extension_path_user(
@@ -32,16 +32,14 @@ SCRIPT = textwrap.dedent("""
     assert bpy.types.EIGENMOTION_PT_main.is_registered
     prefs.database_folder = str(work / "dbs")
     assert addon_prefs.default_database() == work / "dbs" / "library.sqlite"
-    build = importlib.import_module("bl_ext.user_default.eigenmotion.addon.database_build")
+    build = importlib.import_module("bl_ext.user_default.eigenmotion.addon.services.database_build")
     report = build.build(build.BuildOptions(output=str(work / "db.sqlite"),
                                             actions=("walk", "pick_up", "fall"), n_azimuths=6,
                                             elevations=(0.0, 30.0), resolution=96))
     assert report.entries >= 12, report
-    footage = importlib.import_module("bl_ext.user_default.eigenmotion.addon.synthetic_footage")
-    video = work / "clip.avi"
-    footage.render_avatar_footage("pick_up", video, 30.0, 15.0)
+    video = work / "clip.avi"  # rendered by the test from the source checkout (tools/)
     import cv2
-    service = importlib.import_module("bl_ext.user_default.eigenmotion.core.capture_service")
+    service = importlib.import_module("bl_ext.user_default.eigenmotion.core.footage.service")
     doc, segments, _ = service.capture_video(str(video), str(report.path),
                                              plate=cv2.imread(str(video.with_suffix(".plate.png"))))
     print("SEGMENTS", [(s.motion, s.start_frame, s.end_frame) for s in segments])
@@ -51,6 +49,15 @@ SCRIPT = textwrap.dedent("""
     print("INSTALL-TEST-OK", flush=True)
     import os
     os._exit(0)  # bpy 4.2 can crash while tearing down at exit; the test is over by then
+""")
+
+# The footage helper is a developer tool (not shipped): it runs from the checkout.
+RENDER = textwrap.dedent("""
+    import pathlib, sys
+    from tools.package_alias import load_package
+    load_package()
+    from tools.avatar_footage import render_avatar_footage
+    render_avatar_footage("pick_up", pathlib.Path(sys.argv[1]), 30.0, 15.0)
 """)
 
 
@@ -66,6 +73,9 @@ def test_install_build_capture_uninstall(tmp_path):
                             "--output-dir", str(out)], capture_output=True, text=True)
     assert build.returncode == 0, build.stdout + build.stderr
     (zip_path,) = out.glob("eigenmotion-*.zip")
+    render = subprocess.run([sys.executable, "-c", RENDER, str(tmp_path / "clip.avi")], cwd=REPO,
+                            capture_output=True, text=True, timeout=600)
+    assert render.returncode == 0, render.stdout[-3000:] + render.stderr[-3000:]
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     run = subprocess.run([sys.executable, "-c", SCRIPT, str(zip_path), str(tmp_path)], env=env,
                          capture_output=True, text=True, timeout=600)

@@ -42,9 +42,9 @@ def test_build_and_validate_zip(tmp_path):
                            capture_output=True, text=True)
     assert valid.returncode == 0, valid.stdout + valid.stderr
     names = set(zipfile.ZipFile(zip_path).namelist())
-    for required in ("__init__.py", "blender_manifest.toml", "cli.py", "core/index.py",
-                     "core/database.py", "addon/__init__.py", "addon/operators.py",
-                     "assets/eigenmotion_avatar.blend"):
+    for required in ("__init__.py", "blender_manifest.toml", "cli.py", "core/method/index.py",
+                     "core/method/database.py", "addon/__init__.py",
+                     "addon/ui/database_operators.py", "assets/eigenmotion_avatar.blend"):
         assert required in names
     for name in names:
         top = name.split("/")[0]

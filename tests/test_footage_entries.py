@@ -12,8 +12,7 @@ import pytest
 
 from eigenmotion import cli
 from eigenmotion.core import DatabaseError, InputError, MotionDatabase, MotionTemplate
-from eigenmotion.core.capture_service import capture_video
-from eigenmotion.core.footage_entries import (
+from eigenmotion.core.footage.entries import (
     FootageClip,
     add_footage,
     iter_add_footage,
@@ -21,6 +20,7 @@ from eigenmotion.core.footage_entries import (
     read_clip_csv,
     remove_takes,
 )
+from eigenmotion.core.footage.service import capture_video
 
 
 def digest(path):
@@ -176,9 +176,10 @@ def test_bad_input_leaves_the_database_unchanged(blend, capture_db, jump_footage
         os.chmod(db_path, stat.S_IRUSR | stat.S_IWUSR)
     # Cancelled half way: nothing written.
     steps = iter_add_footage(db_path, clip() * 2, plate=plate)
-    assert next(steps) == (0, 2)
-    done, total = next(steps)  # progress within the first clip, for the modal operator
-    assert total == 2 and 0.0 <= done < 1.0
+    first = next(steps)
+    assert (first.done, first.total) == (0, 2)
+    within = next(steps)  # progress within the first clip, for the modal operator
+    assert within.total == 2 and 0.0 <= within.done < 1.0
     steps.close()
     assert digest(db_path) == before
     assert cli.main(["add-footage", "--db", str(db_path), "--motion", "jump"]) == 2
@@ -188,9 +189,9 @@ def test_bad_input_leaves_the_database_unchanged(blend, capture_db, jump_footage
 def test_capture_keys_the_action_an_entry_names(blend, capture_db, jump_footage, tmp_path):
     """A motion taught from footage with its own action: capture keys that action."""
     bpy = blend
-    from eigenmotion.addon import avatar_build
-    from eigenmotion.addon.capture_keying import capture_onto
-    from eigenmotion.core.motion_library import build_clip
+    from eigenmotion.addon.services import avatar
+    from eigenmotion.addon.services.capture_keying import capture_onto
+    from eigenmotion.core.avatar.motion_library import build_clip
 
     (teach, teach_plate, a, b), (test, test_plate, ta, tb) = jump_footage
     db_path = tmp_path / "custom.sqlite"
@@ -201,9 +202,9 @@ def test_capture_keys_the_action_an_entry_names(blend, capture_db, jump_footage,
                 plate=teach_plate)
     coll = bpy.data.collections.new("Character")
     bpy.context.scene.collection.children.link(coll)
-    character = avatar_build.build_armature(coll)
+    character = avatar.build_armature(coll)
     wave = build_clip("wave_one_hand")
-    avatar_build.key_clip(character, "MyHop", wave.deltas, wave.root, wave.fps, {})
+    avatar.key_clip(character, "MyHop", wave.deltas, wave.root, wave.fps, {})
     assert character.animation_data is None  # only the action exists; nothing plays it yet
     _, segments, report = capture_onto(str(test), str(db_path), character.name, plate=test_plate)
     assert any(s.motion == "hop" for s in segments), [(s.motion, s.start_frame) for s in segments]

@@ -7,7 +7,7 @@ import pytest
 
 from eigenmotion import cli
 from eigenmotion.core import InputError
-from eigenmotion.core.motion_library import build_clip
+from eigenmotion.core.avatar.motion_library import build_clip
 
 AVATARS = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "avatars"
 RIGS = {"quaternius": ("quaternius/modular_men_Casual.glb", "unity_quaternius"),
@@ -27,16 +27,32 @@ def import_rig(bpy, rel):
 
 
 def lowest(meshes):
-    from eigenmotion.addon.avatar_build import evaluated_vertices
+    from eigenmotion.addon.services.avatar import evaluated_vertices
 
     return min(evaluated_vertices(o)[:, 2].min() for o in meshes)
+
+
+def moving_bones(arm, frames):
+    """Bones whose world orientation changes over ``frames``."""
+    import bpy
+
+    scene = bpy.context.scene
+    before = {}
+    moved = set()
+    for f in frames:
+        scene.frame_set(f)
+        for pb in arm.pose.bones:
+            m = np.array(pb.matrix)[:3, :3]
+            if pb.name in before and np.abs(m - before[pb.name]).max() > 1e-3:
+                moved.add(pb.name)
+            before.setdefault(pb.name, m)
+    return moved
 
 
 @pytest.mark.parametrize("rig", sorted(RIGS))
 @pytest.mark.parametrize("motion", ["walk", "pick_up"])
 def test_library_motion_keys_onto_other_rigs(blend, rig, motion):
-    from eigenmotion.addon.capture_keying import moving_bones
-    from eigenmotion.addon.keying import key_motion_on
+    from eigenmotion.addon.services.keying import key_motion_on
 
     bpy = blend
     arm, meshes = import_rig(bpy, RIGS[rig][0])
@@ -60,7 +76,7 @@ def test_library_motion_keys_onto_other_rigs(blend, rig, motion):
 
 
 def test_rekeying_replaces_the_previous_result(blend):
-    from eigenmotion.addon.keying import key_motion_on
+    from eigenmotion.addon.services.keying import key_motion_on
 
     arm, _ = import_rig(blend, RIGS["quaternius"][0])
     first, _ = key_motion_on(arm, build_clip("walk").deltas, build_clip("walk").root)
@@ -70,7 +86,7 @@ def test_rekeying_replaces_the_previous_result(blend):
 
 
 def test_unmappable_armature_is_refused(blend):
-    from eigenmotion.addon.keying import key_motion_on
+    from eigenmotion.addon.services.keying import key_motion_on
 
     bpy = blend
     data = bpy.data.armatures.new("Snake")
@@ -115,7 +131,7 @@ def test_capture_keys_the_recognised_motion(blend, capture_db, render_footage, t
     assert action.frame_range[1] - action.frame_range[0] + 1 == expected
     import cv2
 
-    from eigenmotion.addon.capture_keying import capture_onto
+    from eigenmotion.addon.services.capture_keying import capture_onto
 
     plate = cv2.imread(str(video.with_suffix(".plate.png")))
     _, _, report = capture_onto(str(video), str(db), name, plate=plate)
@@ -161,7 +177,7 @@ def test_capture_operator_stores_segments_and_rekeys_overrides(blend, capture_db
         assert half[:, :192].max() > 0.5 and half[:, 192:].max() > 0.5
     assert len([i for i in bpy.data.images if i.name.startswith("EM_preview_")]) == len(s.segments)
     # The same footage as a Blender Movie Clip.
-    from eigenmotion.addon.capture_operators import footage_path
+    from eigenmotion.addon.ui.capture_operators import footage_path
 
     s.footage_path = ""
     s.footage_clip = bpy.data.movieclips.load(str(video))
@@ -182,7 +198,7 @@ def test_capture_operator_stores_segments_and_rekeys_overrides(blend, capture_db
 def test_facing_puts_the_scene_camera_where_the_ring_camera_was(blend, azimuth):
     import mathutils
 
-    from eigenmotion.addon.keying import facing_for_camera, key_motion_on
+    from eigenmotion.addon.services.keying import facing_for_camera, key_motion_on
 
     bpy = blend
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
@@ -205,8 +221,8 @@ def test_facing_puts_the_scene_camera_where_the_ring_camera_was(blend, azimuth):
 
 
 def test_segments_as_nla_strips(blend, tmp_path):
-    from eigenmotion.addon.capture_keying import key_segments
-    from eigenmotion.core.capture import Segment
+    from eigenmotion.addon.services.capture_keying import key_segments
+    from eigenmotion.core.footage.capture import Segment
 
     bpy = blend
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
@@ -228,7 +244,7 @@ def test_segments_as_nla_strips(blend, tmp_path):
 
 
 def test_bone_map_presets_round_trip_and_drive_keying(blend, tmp_path):
-    from eigenmotion.core.rig_transfer import TARGET_MAPS, load_bone_map, save_bone_map
+    from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS, load_bone_map, save_bone_map
 
     bpy = blend
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
@@ -242,8 +258,8 @@ def test_bone_map_presets_round_trip_and_drive_keying(blend, tmp_path):
     s.bone_map.clear()
     assert bpy.ops.eigenmotion.load_bone_map() == {"FINISHED"} and len(s.bone_map) == 20
     # A custom map that leaves the shoulders and hands out: only mapped bones are keyed.
-    from eigenmotion.addon.capture_keying import key_segments
-    from eigenmotion.core.capture import Segment
+    from eigenmotion.addon.services.capture_keying import key_segments
+    from eigenmotion.core.footage.capture import Segment
 
     partial = {k: v for k, v in TARGET_MAPS["unity_quaternius"].items()
                if not k.startswith(("Shoulder", "Hand"))}
@@ -274,8 +290,8 @@ def _fcurves(animation_data):
 
 
 def test_bvh_export_bad_input(blend, tmp_path):
-    from eigenmotion.addon.bvh_export import export_bvh
-    from eigenmotion.addon.keying import key_motion_on
+    from eigenmotion.addon.services.bvh_export import export_bvh
+    from eigenmotion.addon.services.keying import key_motion_on
 
     arm, _ = import_rig(blend, RIGS["quaternius"][0])
     with pytest.raises(InputError, match="has no animation to export"):

@@ -10,7 +10,7 @@ from eigenmotion.core import (
     view_threshold,
     view_thresholds,
 )
-from eigenmotion.core.synthetic import MOTIONS, render_clip
+from eigenmotion.core.generated.synthetic import MOTIONS, render_clip
 
 
 @pytest.fixture(scope="module")

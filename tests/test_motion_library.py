@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from eigenmotion.core import InputError, rig
-from eigenmotion.core.motion_library import FPS, MOTION_IDS, build_clip, motion_spec
-from eigenmotion.core.posing import DOFS, NEUTRAL, compose, interpolate_keys
+from eigenmotion.core import InputError
+from eigenmotion.core.avatar import rig
+from eigenmotion.core.avatar.motion_library import FPS, MOTION_IDS, build_clip, motion_spec
+from eigenmotion.core.avatar.posing import DOFS, NEUTRAL, compose, interpolate_keys
 from eigenmotion.core.rotations import axis_rotation, matrix_to_quaternion, quaternion_to_matrix
 
 PATENT_SIX = ("lift_heavy", "pick_up", "sit_hold_stomach", "cover_head", "walk", "fall")

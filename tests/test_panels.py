@@ -48,7 +48,7 @@ class CheckingLayout:
 
 
 def draw_all(bpy):
-    from eigenmotion.addon import panels
+    from eigenmotion.addon.ui import panels
 
     context = bpy.context
     shown = []
@@ -82,7 +82,7 @@ def test_every_panel_and_list_draws(blend, state):
         take.take, take.motion, take.sources = 0, "fall", "clip.mp4"
         coll = bpy.data.collections.new("C")
         bpy.context.scene.collection.children.link(coll)
-        from eigenmotion.addon.avatar_build import build_armature
+        from eigenmotion.addon.services.avatar import build_armature
 
         s.target = build_armature(coll)
     shown = draw_all(bpy)

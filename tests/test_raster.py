@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from eigenmotion.core import InputError
-from eigenmotion.core.raster import ClosedMeshRasteriser, rasterise_silhouette, rasterise_views
+from eigenmotion.core.render.raster import ClosedMeshRasteriser, rasterise_silhouette, rasterise_views
 
 
 def brute_force(points, triangles, shape, cull):

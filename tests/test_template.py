@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from eigenmotion.core import InputError, MotionTemplate, StillMotionError
-from eigenmotion.core.synthetic import MOTIONS, render_clip
+from eigenmotion.core.generated.synthetic import MOTIONS, render_clip
 
 
 def ellipse_clip(n=12, start=(60, 60), velocity=(3, 0), axes=(14, 24), shape=(160, 200)):
@@ -115,21 +115,27 @@ def test_still_and_empty_input():
 
 
 def test_windows_flag_still_parts_and_match_single_templates():
+    from eigenmotion.core.footage.windows import WindowPlan, iter_windows
+
     moving = render_clip("wave", 20)
     still = np.repeat(moving[-1:], 10, axis=0)
     empty = np.zeros_like(moving[:10])
     clip = np.concatenate([moving, still, empty])
     mt = MotionTemplate(size=32)
-    w = mt.windows(clip, length=8, stride=3)
-    assert w.starts.tolist() == list(range(0, clip.shape[0] - 8 + 1, 3))
-    assert w.templates.shape == (len(w.starts), mt.n_features) == (len(w.starts), 32 * 128)
-    assert w.length == 8
-    assert np.isfinite(w.templates).all()
-    assert not w.still[0] and w.still[-1]
-    np.testing.assert_allclose(w.templates[0], mt.transform(clip[0:8]), atol=1e-7)
-    assert (w.templates[w.still] == 0).all()
-    assert w.still[(w.starts >= 20) & (w.starts + 8 <= 30)].all()
-    assert w.still[w.starts >= 30].all()
+    spans = [(s, s + 7) for s in range(0, clip.shape[0] - 8 + 1, 3)]
+    w = list(iter_windows(enumerate(clip), WindowPlan(mt, (8,), 3), spans))
+    starts = np.array([x.start for x in w])
+    assert starts.tolist() == list(range(0, clip.shape[0] - 8 + 1, 3))
+    templates = np.stack([x.template for x in w if x.template is not None])
+    assert templates.shape[1] == mt.n_features == 32 * 128
+    assert all(x.end - x.start + 1 == 8 for x in w)
+    assert np.isfinite(templates).all()
+    still_flags = np.array([x.template is None for x in w])
+    assert not still_flags[0] and still_flags[-1]
+    np.testing.assert_allclose(w[0].template, mt.transform(clip[0:8]), atol=1e-7)
+    assert {x.empty for x in w if x.template is None} <= {"still", "nobody"}
+    assert still_flags[(starts >= 20) & (starts + 8 <= 30)].all()
+    assert still_flags[starts >= 30].all()
 
 
 @pytest.mark.parametrize("bad, message", [
@@ -162,13 +168,9 @@ def test_bad_parameters(kwargs, message):
         MotionTemplate(**kwargs)
 
 
-def test_too_short_for_step_and_window_length():
+def test_too_short_for_step():
     with pytest.raises(InputError, match="needs at least 4 frames, got 3"):
         MotionTemplate(step=3).transform(render_clip("walk", 3))
-    with pytest.raises(InputError, match="length must be >= 2"):
-        MotionTemplate(step=1).windows(render_clip("walk", 10), length=1)
-    with pytest.raises(InputError, match="needs at least 12 frames, got 10"):
-        MotionTemplate().windows(render_clip("walk", 10), length=12)
 
 
 def test_params_round_trip():

@@ -24,7 +24,7 @@ def main(argv=None):
     parser.add_argument("--db", default=str(ROOT / "build" / "demo" / "library.sqlite"))
     args = parser.parse_args(argv)
     load_package()
-    from eigenmotion.core.capture_service import capture_video, write_json
+    from eigenmotion.core.footage.service import capture_video, write_json
 
     if not LE2I.is_dir():
         raise SystemExit(f"Le2i data not found at {LE2I}")

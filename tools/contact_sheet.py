@@ -28,9 +28,9 @@ def render(blend, out):
     load_package()
     import bpy
 
-    from eigenmotion.addon import avatar_build as ab
+    from eigenmotion.addon.services import avatar as ab
     from eigenmotion.core import MotionTemplate
-    from eigenmotion.core.motion_library import MOTION_IDS
+    from eigenmotion.core.avatar.motion_library import MOTION_IDS
 
     bpy.ops.wm.open_mainfile(filepath=str(blend))
     arm, body_obj = bpy.data.objects[ab.ARMATURE_NAME], bpy.data.objects[ab.BODY_NAME]

@@ -18,7 +18,7 @@ def make(out=DEFAULT_OUT):
     load_package()
     import bpy
 
-    from eigenmotion.addon.avatar_build import build_avatar
+    from eigenmotion.addon.services.avatar import build_avatar
 
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     bpy.context.preferences.filepaths.save_version = 0  # no .blend1 backups in assets/

@@ -33,8 +33,8 @@ def _label(img, text):
 
 
 def footage_figure(video, segments, db, first, last, out, plate):
-    from eigenmotion.core.capture import preview
-    from eigenmotion.core.footage import iter_frames, silhouettes
+    from eigenmotion.core.footage.previews import preview
+    from eigenmotion.core.footage.silhouettes import iter_frames, silhouettes
 
     picks = set(np.linspace(first, last, 5).round().astype(int).tolist())
     masks = {i: m for i, m in silhouettes(str(video), plate=plate) if i in picks}
@@ -69,13 +69,13 @@ def keyed_figure(video, db_path, plate, out, tmp):
     import bpy
     import mathutils
 
-    from eigenmotion.addon import avatar_build
-    from eigenmotion.addon.capture_keying import capture_onto
-    from eigenmotion.addon.database_build import ASSET_BLEND
+    from eigenmotion.addon.services import avatar
+    from eigenmotion.addon.services.capture_keying import capture_onto
+    from eigenmotion.addon.services.database_build import ASSET_BLEND
 
-    avatar_build.open_bundled_avatar(ASSET_BLEND)
+    avatar.open_bundled_avatar(ASSET_BLEND)
     scene = bpy.context.scene
-    body = bpy.data.objects[avatar_build.BODY_NAME]
+    body = bpy.data.objects[avatar.BODY_NAME]
     body.data.shape_keys.key_blocks["slim"].value = 1.0
     cam_data = bpy.data.cameras.new("Scene Camera")
     cam = bpy.data.objects.new("Scene Camera", cam_data)
@@ -87,7 +87,7 @@ def keyed_figure(video, db_path, plate, out, tmp):
     bpy.ops.mesh.primitive_plane_add(size=8.0)
     scene.world = scene.world or bpy.data.worlds.new("World")
     scene.world.color = (0.8, 0.8, 0.8)
-    _, segments, report = capture_onto(str(video), db_path, avatar_build.ARMATURE_NAME,
+    _, segments, report = capture_onto(str(video), db_path, avatar.ARMATURE_NAME,
                                       plate=plate)
     scene.render.engine = "BLENDER_WORKBENCH"
     scene.display.shading.light = "STUDIO"
@@ -110,9 +110,9 @@ def make(db_path, motion, azimuth=30.0, elevation=15.0):
     load_package()
     import bpy  # noqa: F401  (the avatar footage is rendered through Blender's data)
 
-    from eigenmotion.addon.synthetic_footage import render_avatar_footage
     from eigenmotion.core import MotionDatabase
-    from eigenmotion.core.capture_service import capture_video
+    from eigenmotion.core.footage.service import capture_video
+    from tools.avatar_footage import render_avatar_footage
 
     DOCS.mkdir(exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
@@ -123,7 +123,7 @@ def make(db_path, motion, azimuth=30.0, elevation=15.0):
         # would absorb them: use the clean plate, as the panel's Background Plate does.
         plate = cv2.imread(str(video.with_suffix(".plate.png")))
         with MotionDatabase.load(db_path) as db:
-            _, segments, _ = capture_video(str(video), db, plate=plate)
+            _, segments, _ = capture_video(str(video), db, plate=plate, previews=True)
             seg = footage_figure(video, segments, db, first, last, DOCS / "capture_match.png",
                                  plate)
         print(f"wrote {DOCS / 'capture_match.png'}: {motion} footage matched as {seg.motion} "

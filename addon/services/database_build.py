@@ -1,0 +1,338 @@
+"""Film the avatar's motions with the camera ring: the Blender half of a database build.
+
+One service for the sidebar operator, ``blender --command eigenmotion build``
+and ``./eigenmotion build``: :func:`iter_build` does the work step by step
+(so a modal operator can show progress and stop on ESC), :func:`build` runs it
+to the end. Each frame's deformed mesh is evaluated once and projected into
+every ring camera with that camera's real projection; silhouettes come from
+:mod:`...core.render.raster`, never from a render. What the silhouettes become
+(templates, entries, eigenspace, index, thresholds) is
+:class:`~...core.method.build.ClipDatabaseBuilder`'s. The database file is
+written only after the last motion, atomically, and every change to the scene
+is undone on the way out (an :class:`contextlib.ExitStack`), the ring
+collection excepted: it stays for the user to see and adjust.
+"""
+
+import contextlib
+import os
+import pathlib
+import time
+from dataclasses import dataclass
+
+import bpy
+import numpy as np
+
+from ...core.avatar import rig
+from ...core.errors import InputError
+from ...core.jobs import Progress, drive
+from ...core.method.build import BuildOptions, ClipDatabaseBuilder
+from ...core.render.camera import fit_distance, project_many
+from ...core.render.raster import ClosedMeshRasteriser, rasterise_views
+from . import avatar, bvh_import, ring
+
+__all__ = ["ASSET_BLEND", "BuildOptions", "BuildReport", "iter_build", "build"]
+
+ASSET_BLEND = pathlib.Path(__file__).resolve().parents[2] / "assets" / "eigenmotion_avatar.blend"
+TEMP_COLLECTION = "Eigenmotion Build (temporary)"
+
+
+@dataclass(frozen=True)
+class BuildReport:
+    path: pathlib.Path
+    entries: int
+    motions: tuple
+    views: int
+    seconds: float
+    silhouettes: int
+
+
+def _check_output(path):
+    path = pathlib.Path(bpy.path.abspath(str(path)))
+    folder = path.parent
+    if not folder.is_dir():
+        raise InputError(f"cannot write the database to {str(path)!r}: folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"cannot write the database to {str(path)!r}: folder is not writable")
+    return path
+
+
+@contextlib.contextmanager
+def _bundled_avatar():
+    """The bundled avatar and its actions, in a temporary collection for the ``with`` block.
+
+    Appended from the shipped .blend; rebuilt from code where this Blender
+    cannot read that file (one saved by Blender 5.0 does not open in 4.x).
+    Removed again, with its data, on the way out.
+    """
+    if not ASSET_BLEND.is_file():
+        raise InputError(f"the bundled avatar {ASSET_BLEND} is missing: run `make assets`")
+    try:
+        with bpy.data.libraries.load(str(ASSET_BLEND), link=False) as (src, dst):
+            dst.objects = [n for n in src.objects
+                           if n in (avatar.ARMATURE_NAME, avatar.BODY_NAME)]
+            dst.actions = [n for n in src.actions if n.startswith(avatar.ACTION_PREFIX)]
+    except OSError:
+        arm, body, actions = avatar.build_avatar(collection=TEMP_COLLECTION,
+                                                 configure_scene=False)
+        coll, objects, actions = bpy.data.collections[TEMP_COLLECTION], [arm, body], \
+            list(actions.values())
+    else:
+        coll = bpy.data.collections.new(TEMP_COLLECTION)
+        bpy.context.scene.collection.children.link(coll)
+        for obj in dst.objects:
+            coll.objects.link(obj)
+        arm = next(o for o in dst.objects if o.type == "ARMATURE")
+        objects, actions = list(dst.objects), list(dst.actions)
+    try:
+        yield arm, actions
+    finally:
+        _remove_appended(coll, objects, actions)
+
+
+def _remove_appended(coll, objects, actions):
+    meshes = [o.data for o in objects if o.type == "MESH"]
+    materials = [m for mesh in meshes for m in mesh.materials if m is not None]
+    armatures = [o.data for o in objects if o.type == "ARMATURE"]
+    for obj in objects:
+        bpy.data.objects.remove(obj)
+    for mesh in meshes:
+        if mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+    for arm in armatures:
+        if arm.users == 0:
+            bpy.data.armatures.remove(arm)
+    for material in set(materials):
+        if material.users == 0:
+            bpy.data.materials.remove(material)
+    for action in actions:
+        bpy.data.actions.remove(action)
+    bpy.data.collections.remove(coll)
+
+
+def _bodies(arm):
+    """Mesh objects deformed by ``arm``."""
+    meshes = [o for o in bpy.context.scene.objects if o.type == "MESH" and (
+        o.parent == arm or any(m.type == "ARMATURE" and m.object == arm for m in o.modifiers))]
+    if not meshes:
+        raise InputError(f"armature {arm.name!r} deforms no mesh: parent a mesh to it or add an "
+                         "Armature modifier")
+    return meshes
+
+
+def _resolve_actions(options, library_actions):
+    if not options.actions:
+        return [(a["eigenmotion"]["id"], a) for a in library_actions] if options.library else []
+    out = []
+    for name in options.actions:
+        action = bpy.data.actions.get(name) or next(
+            (a for a in library_actions if a["eigenmotion"]["id"] == name), None)
+        if action is None:
+            raise InputError(f"no action named {name!r} in this file or the bundled library")
+        meta = action.get("eigenmotion")
+        out.append((meta["id"] if meta else action.name, action))
+    return out
+
+
+def _rasterisers(meshes):
+    """Per mesh: triangles and the fastest correct rasteriser for them."""
+    out = []
+    for obj in meshes:
+        _, tris = avatar.mesh_arrays(obj.data)
+        try:
+            fast = ClosedMeshRasteriser(tris)
+        except InputError:  # open or inconsistently wound: triangle by triangle
+            fast = None
+        out.append((tris, fast))
+    return out
+
+
+def _silhouettes(meshes, rasterisers, cameras, shape):
+    masks = np.zeros((len(cameras), *shape), dtype=np.uint8)
+    for obj, (tris, fast) in zip(meshes, rasterisers):
+        verts = avatar.evaluated_vertices(obj)
+        if fast is not None:
+            masks |= fast.render_cameras(verts, cameras, shape)
+        else:
+            masks |= rasterise_views(project_many(cameras, verts), tris, shape)
+    return masks
+
+
+def _frames(action):
+    start, end = (int(round(f)) for f in action.frame_range)
+    return range(start, end + 1)
+
+
+def _set_variant(meshes, variant):
+    for obj in meshes:
+        keys = obj.data.shape_keys
+        if keys is None:
+            if variant != "average":
+                raise InputError(f"mesh {obj.name!r} has no shape keys, so no {variant!r} variant")
+            continue
+        for kb in keys.key_blocks[1:]:
+            kb.value = 1.0 if kb.name == variant else 0.0
+        if variant != "average" and variant not in keys.key_blocks:
+            raise InputError(f"mesh {obj.name!r} has no {variant!r} shape key")
+
+
+@contextlib.contextmanager
+def _kept_scene(scene):
+    """Restore the scene's current frame and camera after the block."""
+    frame, camera = scene.frame_current, scene.camera
+    try:
+        yield
+    finally:
+        scene.camera = camera
+        scene.frame_set(frame)
+
+
+@contextlib.contextmanager
+def _kept_pose(arm, meshes):
+    """Restore ``arm``'s action (and slot) and the meshes' shape-key values after the block."""
+    anim = arm.animation_data
+    action = anim.action if anim else None
+    slot = getattr(anim, "action_slot", None) if anim else None
+    keys = [(obj, [kb.value for kb in obj.data.shape_keys.key_blocks])
+            for obj in meshes if obj.data.shape_keys]
+    try:
+        yield
+    finally:
+        if action is None:
+            if arm.animation_data:
+                arm.animation_data.action = None
+        else:
+            avatar.assign_action(arm, action, slot)
+        for obj, values in keys:
+            for kb, value in zip(obj.data.shape_keys.key_blocks, values):
+                kb.value = value
+
+
+@contextlib.contextmanager
+def _temporary_actions():
+    """A list to put actions in; they are removed after the block."""
+    actions = []
+    try:
+        yield actions
+    finally:
+        for action in actions:
+            bpy.data.actions.remove(action)
+
+
+def _film_subject(options, stack):
+    """(armature, meshes, library actions): the bundled avatar or the user's, entered on
+    ``stack`` so that the scene is restored."""
+    if options.avatar:
+        arm = bpy.data.objects.get(options.avatar)
+        if arm is None or arm.type != "ARMATURE":
+            raise InputError(f"{options.avatar!r} is not an armature object in this file")
+        library = []
+    else:
+        arm, library = stack.enter_context(_bundled_avatar())
+    return arm, _bodies(arm), library
+
+
+def _bvh_clips(options, arm, temporary):
+    """(motion id, action) of every BVH take of the options, keyed onto ``arm``."""
+    missing = [b for b in rig.BONE_NAMES if b not in arm.data.bones]
+    if missing:
+        raise InputError(f"BVH motions are retargeted onto the Eigenmotion rig; armature "
+                         f"{arm.name!r} lacks its bones {', '.join(missing[:4])}…")
+    out = []
+    for clip in bvh_import.load_clips(options.bvh, options.bvh_window, options.bvh_stride):
+        action, _ = avatar.key_clip(
+            arm, f"EM_bvh_{clip.name}", clip.deltas, clip.root, clip.fps,
+            {"id": clip.motion, "label": clip.motion, "description": f"BVH {clip.source}",
+             "loops": False, "root_motion": True})
+        temporary.append(action)
+        out.append((clip.motion, action))
+    return out
+
+
+def _fit_ring(options, arm, meshes, clips):
+    """One ring for every motion, at one distance fitted to everything it must see;
+    returns (camera models, views)."""
+    scene = bpy.context.scene
+    size = (options.resolution, options.resolution)
+    sample = []
+    for _, action in clips:
+        avatar.assign_action(arm, action)
+        for f in _frames(action)[::6]:
+            scene.frame_set(f)
+            sample.extend(avatar.evaluated_vertices(o)[::7] for o in meshes)
+    centre, fitted = fit_distance(np.concatenate(sample), options.lens, 36.0)
+    ring.make_ring(centre, options.distance or fitted, options.n_azimuths, options.elevations,
+                   options.lens, size)
+    cam_objs, cameras = ring.ring_cameras(size)
+    return cameras, [tuple(o["eigenmotion_view"]) for o in cam_objs]
+
+
+def _film(arm, meshes, rasterisers, cameras, action, size):
+    """Silhouettes (T, n_cameras, H, W) uint8 of ``action`` played on ``arm``."""
+    scene = bpy.context.scene
+    avatar.assign_action(arm, action)
+    frames = _frames(action)
+    clip = np.empty((len(frames), len(cameras), *size), dtype=np.uint8)
+    for i, f in enumerate(frames):
+        scene.frame_set(f)
+        clip[i] = _silhouettes(meshes, rasterisers, cameras, size)
+    return clip
+
+
+def iter_build(options):
+    """Build step by step: yields :class:`~...core.jobs.Progress`, returns :class:`BuildReport`.
+
+    Closing the generator early (``.close()``) cancels: nothing is written and
+    the scene is restored.
+    """
+    t0 = time.perf_counter()
+    output = _check_output(options.output)
+    template = options.validated()
+    scene = bpy.context.scene
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(_kept_scene(scene))
+        arm, meshes, library = _film_subject(options, stack)
+        temporary = stack.enter_context(_temporary_actions())
+        stack.enter_context(_kept_pose(arm, meshes))
+        clips = _resolve_actions(options, library)
+        if options.bvh:
+            clips += _bvh_clips(options, arm, temporary)
+        if not clips:
+            raise InputError("nothing to film: no actions, no library motions and no BVH files")
+        rasterisers = _rasterisers(meshes)
+        cameras, views = _fit_ring(options, arm, meshes, clips)
+        builder = ClipDatabaseBuilder(template, views, options.n_components, options.n_digits,
+                                      options.n_sections, options.threshold)
+        size = (options.resolution, options.resolution)
+        count, done = 0, 0
+        total = len(options.variants) * len(clips) * len(cameras)
+        for variant in options.variants:
+            _set_variant(meshes, variant)
+            for motion_id, action in clips:
+                yield Progress(done, total, f"{motion_id} ({variant}), {len(cameras)} views")
+                silhouettes = _film(arm, meshes, rasterisers, cameras, action, size)
+                count += silhouettes.shape[0] * silhouettes.shape[1]
+                fps = float(action["eigenmotion"]["fps"]) if action.get("eigenmotion") else \
+                    scene.render.fps / scene.render.fps_base
+                # Appended library actions may be renamed ("EM_walk.001"); record the real name.
+                source_name = avatar.ACTION_PREFIX + motion_id if action in library \
+                    else action.name
+                builder.add_clip(silhouettes, motion_id, source_name, _frames(action).start, fps,
+                                 name=action.name)
+                done += len(cameras)
+        yield Progress(total, total, "fitting the eigenspace and the B-tree")
+        db = builder.fit()
+        path = db.save(output)
+        return BuildReport(path, len(db.entries), tuple(db.motions), len(cameras),
+                           time.perf_counter() - t0, count)
+
+
+def build(options, progress=None, should_cancel=None):
+    """Run :func:`iter_build` to the end; ``progress(Progress)`` is called on each step.
+
+    Raises
+    ------
+    CancelledError
+        ``should_cancel()`` returned True; nothing was written.
+    """
+    return drive(iter_build(options), progress, should_cancel,
+                 "database build cancelled; nothing was written")

@@ -1,0 +1,91 @@
+"""Capture operators: film footage into segments and key them; re-key after overrides."""
+
+import pathlib
+
+import bpy
+
+from ...core.errors import InputError
+from ...core.footage.silhouettes import read_plate
+from ..services import capture_keying
+from . import preferences, segment_list
+from .bone_map_operators import settings_map
+from .operator_base import JobOperator, ReportingOperator
+
+
+def footage_path(settings):
+    """The footage to read: a Movie Clip's file (its folder for an image sequence) or the path."""
+    clip = settings.footage_clip
+    if clip is not None:
+        path = pathlib.Path(bpy.path.abspath(clip.filepath))
+        return str(path.parent if clip.source == "SEQUENCE" else path)
+    if not settings.footage_path:
+        raise InputError("Choose the footage (a video file, an image folder or a Movie Clip)")
+    return bpy.path.abspath(settings.footage_path)
+
+
+def _inputs(context):
+    s = context.scene.eigenmotion
+    video = footage_path(s)
+    database = preferences.database_path(s)
+    if not s.database_path and not pathlib.Path(database).is_file():
+        raise InputError(f"Choose the motion database first (no default database at {database}; "
+                         f"Build Database writes one there)")
+    if s.target is None:
+        raise InputError("Choose the character armature to key")
+    plate = read_plate(bpy.path.abspath(s.plate_path), shown=s.plate_path) \
+        if s.plate_path else None
+    end = None if s.footage_end < 0 else s.footage_end
+    return {"video": video,
+            "database": database, "armature": s.target.name,
+            "start": s.footage_start, "end": end, "plate": plate, "nla": s.use_nla,
+            "mapping": settings_map(s), "previews": True}
+
+
+class EIGENMOTION_OT_capture_footage(JobOperator, bpy.types.Operator):
+    """Find the database's motions in the footage and key them onto the character"""
+
+    bl_idname = "eigenmotion.capture_footage"
+    bl_label = "Capture Footage"
+    cancelled_message = "cancelled; nothing was keyed"
+
+    def steps(self, context):
+        return capture_keying.iter_capture_onto(**_inputs(context))
+
+    def set_status(self, context, text):
+        context.scene.eigenmotion.capture_status = text
+
+    def finish(self, context, result):
+        doc, segments, report = result
+        s = context.scene.eigenmotion
+        segment_list.store_segments(s, segments, doc["fps"], doc["frame_count"])
+        segment_list.store_previews(segments, doc["database"])
+        s.capture_status = (f"{len(segments)} segments, {len(report['keyed'])} keyed onto "
+                            f"{s.target.name} (bone map {report['bone_map']})")
+        return f"Captured: {s.capture_status}"
+
+
+class EIGENMOTION_OT_rekey_segments(ReportingOperator, bpy.types.Operator):
+    """Key the listed segments again, with the motions chosen in the list"""
+
+    bl_idname = "eigenmotion.rekey_segments"
+    bl_label = "Re-key Segments"
+
+    @classmethod
+    def poll(cls, context):
+        s = getattr(context.scene, "eigenmotion", None)
+        return s is not None and len(s.segments) > 0
+
+    def run(self, context):
+        s = context.scene.eigenmotion
+        if s.target is None:
+            raise InputError("Choose the character armature to key")
+        segments = segment_list.segments_from_settings(s)
+        report = capture_keying.key_segments(s.target, segments, s.footage_fps,
+                                             s.footage_frames - s.footage_start,
+                                             s.footage_start, nla=s.use_nla,
+                                             mapping=settings_map(s))
+        s.capture_status = f"re-keyed {len(report['keyed'])} segments onto {s.target.name}"
+        return s.capture_status
+
+
+CLASSES = (EIGENMOTION_OT_capture_footage, EIGENMOTION_OT_rekey_segments)

@@ -1,0 +1,1 @@
+"""The avatar: its bone layout (:mod:`.rig`), body (:mod:`.body`), posing and motion library."""

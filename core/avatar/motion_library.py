@@ -1,0 +1,328 @@
+"""The bundled library of basic motions, authored as code.
+
+Each motion is a function of time giving joint angles (:mod:`.posing`):
+keyed poses with monotone cubic easing, or closed-form cycles for walk and
+run. :func:`build_clip` turns one into bone rotations and a root path that
+stands on the floor; the Blender layer keys them as FK actions.
+
+Root motion: ``walk`` and ``run`` travel towards −y (the avatar's front) with
+the stance foot fixed on the floor; every other motion keeps planted feet
+where they are, so the hips move only as the legs dictate.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from . import rig
+from .posing import compose, flat_foot_ankle, interpolate_keys, solve_root
+
+__all__ = ["FPS", "ACTION_PREFIX", "MOTION_IDS", "MotionSpec", "MotionClip", "build_clip", "motion_spec"]
+
+FPS = 30.0
+ACTION_PREFIX = "EM_"  # the library's 3D actions are EM_<motion id>
+
+
+@dataclass(frozen=True)
+class MotionSpec:
+    """Metadata of one library motion (what the database build reads)."""
+
+    id: str
+    label: str
+    description: str
+    duration: float
+    loops: bool = False
+    root_motion: bool = False
+    ground: str = "feet"
+    plant_until: float = float("inf")
+
+
+@dataclass(frozen=True)
+class MotionClip:
+    """A motion sampled at :data:`FPS`.
+
+    Attributes
+    ----------
+    spec : MotionSpec
+    deltas : ndarray of float64, shape (T, n_bones, 3, 3)
+        World-delta rotation of every bone of :mod:`.rig`.
+    root : ndarray of float64, shape (T, 3)
+        Translation of the Hips from the rest pose.
+    fps : float
+    """
+
+    spec: MotionSpec
+    deltas: np.ndarray = field(repr=False)
+    root: np.ndarray = field(repr=False)
+    fps: float = FPS
+
+    @property
+    def n_frames(self):
+        return int(self.deltas.shape[0])
+
+
+def _arms(side_dofs, **kw):
+    """Expand ``arm_fwd=30`` into ``arm_fwd_l=30, arm_fwd_r=30`` unless sided."""
+    out = {}
+    for k, v in kw.items():
+        if k in side_dofs:
+            out[f"{k}_l"] = v
+            out[f"{k}_r"] = v
+        else:
+            out[k] = v
+    return out
+
+
+_BOTH = {"clav", "arm_down", "arm_fwd", "arm_twist", "elbow", "wrist", "hip_flex", "hip_abd",
+         "knee", "ankle", "toe"}
+
+
+def pose(**kw):
+    """A pose: joint angles, with unsided names applied to both sides."""
+    return _arms(_BOTH, **kw)
+
+
+# ---------------------------------------------------------------- cycles
+def _gait(t, period, hip_amp, knee_stance, clearance, lean, arm_amp, elbow, twist):
+    """Closed-form gait cycle (sagittal plane), a leg in stance half the cycle.
+
+    Stance: the knee stays at ``knee_stance`` and the thigh turns at a
+    constant rate from ``hip_amp`` in front of an offset to ``hip_amp`` behind
+    it, so the planted foot carries the body forward at an even speed. The
+    offset makes the front and the rear leg reach equally far down, so the
+    feet swap with both on the floor. Swing: the ankle travels from its
+    toe-off spot to the next footfall, easing in and out (still on the
+    floor at both ends), lifted ``clearance`` at mid-swing; hip and knee
+    follow by two-bone IK. At each swap the legs are where the other phase
+    has them, so nothing pops, and the foot lands without sliding."""
+    d = interpolate_keys(t, [(0.0, pose(elbow=elbow, pitch=lean))])
+    thigh, shin = rig.bone_length("UpperLeg.L"), rig.bone_length("LowerLeg.L")
+    k = np.radians(knee_stance)
+
+    def ankle(a):  # ankle relative to the hip (forward, up) for thigh angle a, knee k
+        return thigh * np.sin(a) + shin * np.sin(a - k), -(thigh * np.cos(a) + shin * np.cos(a - k))
+
+    amp = np.radians(hip_amp)
+    lo, hi = -amp, amp  # offset with equal reach in front and behind (monotone: bisection)
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if ankle(mid + amp)[1] < ankle(mid - amp)[1] else (lo, mid)
+    front, rear = (lo + hi) / 2 + amp, (lo + hi) / 2 - amp
+    stride = ankle(front)[0] - ankle(rear)[0]  # ankle to ankle at the swap
+    reach = thigh + shin - 1e-3  # the farthest a swing ankle is placed from the hip
+
+    cycle = {"l": (t / period + 0.25) % 1.0}
+    cycle["r"] = (cycle["l"] + 0.5) % 1.0
+    swing = {s: cycle[s] < 0.5 for s in "lr"}
+    stance_angle = {s: front + (rear - front) * np.clip(2 * cycle[s] - 1, 0, 1) for s in "lr"}
+    for s, other in (("l", "r"), ("r", "l")):
+        p = np.clip(2 * cycle[s], 0, 1)  # swing progress
+        sx, sz = ankle(stance_angle[other])  # the planted ankle, relative to the hip
+        qx = sx - stride + stride * (1 - np.cos(np.pi * p))  # from behind it to in front of it
+        # Lifted by the bump, and where the stride would outreach the leg (the foot ahead
+        # of the hip before it lands), by as much as keeps it within reach.
+        need = -sz - np.sqrt(np.clip(reach * reach - qx * qx, 0, None))
+        qz = sz + np.maximum(clearance * np.sin(np.pi * p) ** 1.5, need)
+        r2 = np.clip(qx * qx + qz * qz, (thigh - shin) ** 2, (thigh + shin) ** 2)
+        bend = np.arccos(np.clip((r2 - thigh ** 2 - shin ** 2) / (2 * thigh * shin), -1, 1))
+        a_swing = np.arctan2(qx, -qz) + np.arctan2(shin * np.sin(bend), thigh + shin * np.cos(bend))
+        a = np.where(swing[s], a_swing, stance_angle[s])
+        d[f"hip_flex_{s}"] = np.degrees(a) + d["pitch"]
+        d[f"knee_{s}"] = np.where(swing[s], np.degrees(bend), knee_stance)
+        d[f"ankle_{s}"] = flat_foot_ankle(d, s) + np.where(
+            swing[s], 10.0 * np.sin(np.pi * p) ** 2, 0.0)
+    phi = 2 * np.pi * t / period
+    d["arm_fwd_l"] = -arm_amp * np.sin(phi)
+    d["arm_fwd_r"] = arm_amp * np.sin(phi)
+    d["spine_twist"] = twist * np.sin(phi)
+    # The step into frame t keeps still the foot planted at t - 1: at a swap the landing
+    # foot is still a few millimetres short of its spot, the lifting one is on it.
+    plant = np.where(swing["l"], "r", "l")
+    return d, np.concatenate([plant[:1], plant[:-1]])
+
+
+def _walk(t):
+    return _gait(t, 1.2, 22.0, 6.0, 0.09, 2.0, 18.0, 15.0, 6.0)
+
+
+def _run(t):
+    return _gait(t, 0.7, 32.0, 18.0, 0.22, 12.0, 35.0, 85.0, 10.0)
+
+
+# ---------------------------------------------------------------- keyed
+STAND = pose()
+SEATED = pose(hip_flex=90, knee=90, pitch=2, arm_fwd=45, elbow=45)
+
+_KEYS = {
+    "lift_heavy": [
+        (0.0, STAND),
+        (0.8, pose(hip_flex=95, knee=105, pitch=30, spine=22, neck=-15, arm_down=72, arm_fwd=40,
+                elbow=8, hip_abd=12)),
+        (1.2, pose(hip_flex=95, knee=105, pitch=30, spine=20, neck=-15, arm_down=72, arm_fwd=38,
+                elbow=12, hip_abd=12, clav=8)),
+        (2.5, pose(hip_flex=35, knee=35, pitch=12, spine=6, neck=-5, arm_down=72, arm_fwd=30,
+                elbow=35, hip_abd=8, clav=10)),
+        (3.2, pose(hip_flex=2, knee=6, pitch=-6, spine=-4, arm_down=70, arm_fwd=12, elbow=62,
+                hip_abd=4, clav=6)),
+    ],
+    "pick_up": [
+        (0.0, STAND),
+        (0.9, {**pose(hip_flex=112, knee=105, pitch=48, spine=40, neck=-20), "arm_fwd_r": 62,
+               "elbow_r": 5, "arm_fwd_l": 35, "elbow_l": 55, "arm_down_r": 88}),
+        (1.2, {**pose(hip_flex=114, knee=108, pitch=50, spine=42, neck=-22), "arm_fwd_r": 64,
+               "elbow_r": 8, "arm_fwd_l": 35, "elbow_l": 55, "arm_down_r": 88}),
+        (2.1, {**pose(hip_flex=10, knee=10, pitch=4, spine=5), "arm_fwd_r": 35, "elbow_r": 90}),
+        (2.6, {**STAND, "arm_fwd_r": 30, "elbow_r": 105, "arm_twist_r": 20}),
+    ],
+    "sit_hold_stomach": [
+        (0.0, STAND),
+        (0.5, pose(arm_fwd=25, elbow=105, arm_twist=55, arm_down=70, spine=12, neck=10)),
+        (1.1, pose(arm_fwd=25, elbow=110, arm_twist=55, arm_down=70, spine=40, neck=15, pitch=12,
+                hip_flex=30, knee=25)),
+        (1.9, pose(arm_fwd=28, elbow=110, arm_twist=55, arm_down=70, spine=45, neck=15, pitch=25,
+                hip_flex=110, knee=125)),
+        (2.5, pose(arm_fwd=35, elbow=110, arm_twist=55, arm_down=70, spine=50, neck=15, pitch=-15,
+                hip_flex=105, knee=90)),
+        (3.3, pose(arm_fwd=35, elbow=112, arm_twist=55, arm_down=70, spine=55, neck=18, pitch=-12,
+                hip_flex=102, knee=88)),
+    ],
+    "cover_head": [
+        (0.0, STAND),
+        (0.55, pose(arm_down=50, arm_fwd=132, elbow=128, arm_twist=30, clav=12, head=12, spine=8,
+                 pitch=6, hip_flex=20, knee=25)),
+        (2.0, pose(arm_down=50, arm_fwd=128, elbow=132, arm_twist=30, clav=15, head=14, spine=14,
+                pitch=10, hip_flex=45, knee=50)),
+    ],
+    "fall": [
+        (0.0, STAND),
+        (0.35, pose(pitch=-8, spine=-6, arm_down=45, arm_fwd=30, elbow=20, knee=8, roll=6)),
+        (0.7, pose(pitch=5, spine=10, roll=30, arm_down=25, arm_fwd=45, elbow=25, hip_flex=45,
+                knee=70, head=10)),
+        (1.0, pose(pitch=10, spine=8, roll=82, spine_side=-10, arm_down=10, arm_fwd=70, elbow=20,
+                hip_flex=40, knee=55, head=-10)),
+        (1.25, {**pose(pitch=8, spine=10, roll=92, spine_side=-4, elbow=30, hip_flex=30, knee=45),
+                "arm_down_l": 85, "arm_fwd_l": 80, "arm_down_r": 70, "arm_fwd_r": 40}),
+        (2.8, {**pose(pitch=8, spine=12, roll=92, spine_side=-2, elbow=35, hip_flex=28, knee=42),
+               "arm_down_l": 88, "arm_fwd_l": 82, "arm_down_r": 72, "arm_fwd_r": 40}),
+    ],
+    "jump": [
+        (0.0, STAND),
+        (0.4, pose(hip_flex=70, knee=105, pitch=30, spine=12, arm_fwd=-45, elbow=20)),
+        (0.55, pose(hip_flex=-5, knee=2, pitch=0, ankle=-35, arm_fwd=150, elbow=15)),
+        (0.78, pose(hip_flex=35, knee=45, pitch=5, ankle=-20, arm_fwd=165, elbow=15)),
+        (0.98, pose(hip_flex=20, knee=25, pitch=5, ankle=-5, arm_fwd=100, elbow=20)),
+        (1.2, pose(hip_flex=60, knee=85, pitch=25, spine=8, arm_fwd=45, elbow=25)),
+        (1.7, STAND),
+    ],
+    "sit_down": [
+        (0.0, STAND),
+        (0.8, pose(pitch=38, hip_flex=70, knee=62, arm_fwd=35, elbow=25, spine=8)),
+        (1.5, pose(pitch=8, hip_flex=90, knee=90, arm_fwd=40, elbow=40)),
+        (2.2, SEATED),
+    ],
+    "stand_up": [
+        (0.0, SEATED),
+        (0.7, pose(pitch=42, hip_flex=98, knee=90, arm_fwd=40, elbow=30, spine=10)),
+        (1.5, pose(pitch=18, hip_flex=35, knee=35, arm_fwd=15, elbow=20)),
+        (2.2, STAND),
+    ],
+    "bend": [
+        (0.0, STAND),
+        (1.0, pose(pitch=50, spine=42, hip_flex=50, knee=6, neck=-10, arm_fwd=88, elbow=8)),
+        (1.5, pose(pitch=52, spine=44, hip_flex=52, knee=6, neck=-12, arm_fwd=90, elbow=10)),
+        (2.5, STAND),
+    ],
+}
+
+_M = MotionSpec
+SPECS = {s.id: s for s in (
+    _M("lift_heavy", "Lift heavy load",
+       "Squat, grip a box-sized load and strain up to standing holding it at the waist.", 3.2),
+    _M("pick_up", "Pick something up",
+       "Bend and kneel, reach the floor with the right hand, stand with the object.", 2.6),
+    _M("sit_hold_stomach", "Sit holding stomach",
+       "Clutch the belly, double over and sink to sitting on the floor.", 3.3, ground="body",
+       plant_until=2.0),
+    _M("cover_head", "Cover head", "Both hands over the head, ducking.", 2.0),
+    _M("walk", "Walk", "One walking cycle (two steps), travelling forward (-y); loops.", 1.2,
+       loops=True, root_motion=True),
+    _M("fall", "Fall", "Lose balance, knees buckle, collapse sideways and lie on the floor.", 2.8,
+       ground="body", plant_until=0.5),
+    _M("run", "Run", "Two running cycles (four strides), travelling forward (-y); loops.", 1.4,
+       loops=True, root_motion=True),
+    _M("jump", "Jump", "Crouch, jump up with arms swinging overhead, land and recover.", 1.7),
+    _M("wave_one_hand", "Wave one hand", "Raise the right hand and wave, then lower it.", 2.4),
+    _M("wave_both_hands", "Wave both hands", "Both hands raised overhead, waving side to side.", 2.4),
+    _M("sit_down", "Sit down", "Sit down onto a chair-height seat (the seat is not modelled).", 2.2),
+    _M("stand_up", "Stand up", "Stand up from a chair-height seat.", 2.2),
+    _M("bend", "Bend over", "Bend forward at the waist with straight legs and straighten up.", 2.5),
+)}
+MOTION_IDS = tuple(SPECS)
+
+
+def _wave(t, both):
+    raise_w = np.clip(np.minimum(t / 0.5, (2.4 - t) / 0.5), 0, 1)
+    raise_w = raise_w * raise_w * (3 - 2 * raise_w)
+    fade = np.clip((t - 0.4) / 0.2, 0, 1) * np.clip((2.0 - t) / 0.2, 0, 1)
+    osc = np.sin(2 * np.pi * 2.2 * (t - 0.5)) * fade
+    d = interpolate_keys(t, [(0.0, STAND)])
+    sides = ("l", "r") if both else ("r",)
+    for s in sides:
+        d[f"arm_down_{s}"] = 78 - (78 + (65 if both else 55)) * raise_w + 12 * osc * raise_w
+        d[f"elbow_{s}"] = 12 + (25 if both else 45) * raise_w + 20 * osc * raise_w
+        d[f"arm_fwd_{s}"] = 15 * raise_w
+    if both:
+        d["spine_side"] = 4 * osc * raise_w
+    return d
+
+
+def motion_spec(motion_id):
+    """Metadata of a library motion; :class:`InputError` for an unknown id."""
+    if motion_id not in SPECS:
+        raise InputError(f"unknown library motion {motion_id!r}; choose from {', '.join(MOTION_IDS)}")
+    return SPECS[motion_id]
+
+
+def build_clip(motion_id, fps=FPS):
+    """Sample a library motion: bone rotations and a grounded root path.
+
+    Returns
+    -------
+    MotionClip
+        ``n_frames = round(duration * fps) + 1``; a looping clip's last frame
+        repeats its first pose (root translation aside).
+    """
+    spec = motion_spec(motion_id)
+    t = np.arange(int(round(spec.duration * fps)) + 1) / fps
+    plant = None
+    lift = None
+    if motion_id == "walk":
+        d, plant = _walk(t)
+    elif motion_id == "run":
+        d, plant = _run(t)
+    elif motion_id in ("wave_one_hand", "wave_both_hands"):
+        d = _wave(t, motion_id == "wave_both_hands")
+        plant = np.full(t.size, "both")
+    else:
+        d = interpolate_keys(t, _KEYS[motion_id])
+        plant = np.full(t.size, "both")
+        if motion_id not in ("jump",):
+            # Feet stay level on the floor unless the motion lifts them.
+            for s in "lr":
+                d[f"ankle_{s}"] = d[f"ankle_{s}"] + flat_foot_ankle(d, s)
+        else:
+            # Feet flat on the floor except in the air (0.45-1.0 s), blended over 0.1 s
+            # at take-off and landing so the ankles do not snap.
+            air = np.clip((t - 0.4) / 0.1, 0, 1) * np.clip((1.05 - t) / 0.1, 0, 1)
+            air = air * air * (3 - 2 * air)
+            for s in "lr":
+                d[f"ankle_{s}"] = d[f"ankle_{s}"] + (1.0 - air) * flat_foot_ankle(d, s)
+            t0, t1 = 0.55, 0.98
+            flight = np.clip((t - t0) * (t1 - t) / ((t1 - t0) / 2) ** 2, 0, None)
+            lift = 9.81 * ((t1 - t0) / 2) ** 2 / 2 * flight
+            plant = np.where((t > t0) & (t < t1), "", "both")
+        plant = np.where(t < spec.plant_until, plant, "")
+    deltas = compose(d)
+    root = solve_root(deltas, d, ground=spec.ground, plant=plant, lift=lift)
+    return MotionClip(spec, deltas, root, fps)

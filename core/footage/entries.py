@@ -1,0 +1,336 @@
+"""Database entries from real footage (patent claim 3: a camera group filming a person).
+
+A labelled clip (a video, or a frame range of it) goes through exactly the
+capture path — the same silhouettes, the same :class:`~.windows.WindowPlan`
+(lengths, stride and frame step) and the same window cutter — and every
+window whose recent half holds the labelled range becomes an entry of the
+given motion, linked to the 3D action that capture keys for it. Several
+synchronised videos of one performance are several views of one *take*. The
+eigenspace is refit over all templates (avatar and footage) and the index
+rebuilt; the file is replaced atomically, or not at all.
+"""
+
+import csv
+import os
+import pathlib
+import stat
+import string
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..avatar.motion_library import ACTION_PREFIX, MOTION_IDS
+from ..errors import DatabaseError, InputError
+from ..jobs import Progress, drive, relay
+from ..method.database import Entry, MotionDatabase
+from .silhouettes import open_footage, silhouettes
+from .windows import WindowCutter, WindowPlan
+
+__all__ = ["FootageClip", "footage_templates", "iter_footage_templates", "window_entries",
+           "iter_add_footage", "add_footage", "read_clip_csv", "list_takes", "remove_takes"]
+
+@dataclass(frozen=True)
+class FootageClip:
+    """One labelled clip to teach the database.
+
+    Attributes
+    ----------
+    videos : tuple of str
+        One video per camera (synchronised takes of one performance).
+    motion : str
+        Motion id the clip shows.
+    start, end : int or None
+        0-based labelled frame range, ``end`` inclusive (None: the whole clip).
+    views : tuple of (float, float)
+        (azimuth, elevation) in degrees of each video's camera.
+    action : str
+        3D action capture keys for this motion ("": the library action ``EM_<motion>``).
+    """
+
+    videos: tuple
+    motion: str
+    start: int | None = None
+    end: int | None = None
+    views: tuple = ()
+    action: str = ""
+
+
+def _windows_in_range(plan, start, end, last):
+    """(window start, window end) of the capture windows whose recent half holds the labelled
+    range: every window length, ending every stride from ``start`` to ``end``, each end
+    shifted by half the shortest window (recency weighting makes a template mostly about
+    its last frames)."""
+    half = plan.lengths[0] // 2
+    ends = list(range(start + half, end + half + 1, plan.stride)) or [end]
+    ends = sorted({min(e, last) for e in ends})
+    return [(e - n + 1, e) for e in ends for n in plan.lengths if e - n + 1 >= 0]
+
+
+def footage_templates(video, database, start=None, end=None, plate=None):
+    """Templates of the capture windows of one labelled clip (see :func:`iter_footage_templates`).
+    """
+    return drive(iter_footage_templates(video, database, start, end, plate))
+
+
+def iter_footage_templates(video, database, start=None, end=None, plate=None):
+    """Templates of the capture windows of one labelled clip, step by step.
+
+    Yields a :class:`~..jobs.Progress` (frames read of the frames needed) every 25
+    frames; returns the result.
+
+    Parameters
+    ----------
+    video : str
+        Video file or image-sequence folder.
+    database : MotionDatabase
+        Gives the template parameters (the frame step scaled to the footage's fps).
+    start, end : int or None
+        0-based labelled range, ``end`` inclusive.
+    plate : ndarray, optional
+        Clean background image.
+
+    Returns
+    -------
+    templates : ndarray of float32, shape (n, n_features)
+    spans : list of (int, int)
+        Frame range of each template's window.
+    fps : float
+
+    Raises
+    ------
+    InputError
+        Unreadable video, a range outside the clip, or nobody moving in it.
+    """
+    info = open_footage(video)
+    last = info.frame_count - 1
+    a = 0 if start is None else int(start)
+    b = last if end is None else int(end)
+    if not 0 <= a <= b <= last:
+        raise InputError(f"{video}: frames {a}-{b} are outside the clip (frames 0-{last})")
+    plan = WindowPlan.for_footage(database, info.fps)
+    if b - a + 1 < plan.template.min_frames:
+        raise InputError(f"{video}: frames {a}-{b} are too few for a template")
+    spans = _windows_in_range(plan, a, b, last)
+    if not spans:
+        raise InputError(f"{video}: frames {a}-{b} end before the first full capture window "
+                         f"({plan.lengths[0]} frames)")
+    cutter = WindowCutter(plan, spans)
+    stop = cutter.last_end
+    templates, kept = [], []
+    stream = silhouettes(video, plate=plate)  # the whole clip's plate, as capture makes it
+    try:
+        for i, mask in stream:
+            for window in cutter.push(i, mask):
+                if window.template is not None:  # a window of nobody, or of no motion, adds nothing
+                    templates.append(window.template)
+                    kept.append((window.start, window.end))
+            if i >= stop:
+                break
+            if i % 25 == 0:
+                yield Progress(i, stop, f"frame {i}/{stop}")
+    finally:
+        stream.close()
+    if not templates:
+        raise InputError(f"{video}: nobody moves in frames {a}-{b}; nothing to add")
+    return np.stack(templates).astype(np.float32), kept, info.fps
+
+
+def window_entries(motion, spans, fps, view, source, take, action=""):
+    """The database entries of one video's windows (``spans`` from :func:`footage_templates`),
+    linked to ``action`` (default: the library action ``EM_<motion>``)."""
+    az, el = view
+    return [Entry(motion, action or ACTION_PREFIX + motion, s, e, float(fps), float(az),
+                  float(el), origin="footage", source=str(source), take=take) for s, e in spans]
+
+
+def _check_writable(path):
+    # The mode bits too: os.access says yes to root even for a file marked read-only.
+    path = pathlib.Path(path)
+    marked = not path.stat().st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH)
+    if marked or not os.access(path, os.W_OK) or not os.access(path.parent, os.W_OK):
+        raise DatabaseError(f"{path}: the database is read-only; nothing was added or removed")
+
+
+def _check_motion(clip, database):
+    known = set(database.motions) | set(MOTION_IDS)
+    if clip.motion not in known and not clip.action:
+        raise InputError(f"unknown motion {clip.motion!r}: the database has "
+                         f"{', '.join(database.motions)}; to teach a new motion, name the 3D "
+                         f"action to key for it")
+
+
+def iter_add_footage(database_path, clips, plate=None):
+    """Step by step (yields a :class:`~..jobs.Progress` of clips, fractional within a clip);
+    returns the saved MotionDatabase.
+
+    Closing the generator early cancels: the file is untouched.
+    """
+    clips = list(clips)
+    if not clips:
+        raise InputError("no footage clips to add")
+    db = MotionDatabase.load(database_path)
+    try:
+        _check_writable(database_path)
+        for clip in clips:
+            _check_motion(clip, db)
+            if not clip.videos:
+                raise InputError(f"clip of {clip.motion!r} names no video")
+            if clip.views and len(clip.views) != len(clip.videos):
+                raise InputError(f"{len(clip.videos)} videos but {len(clip.views)} camera views")
+        take = max([e.take for e in db.entries] + [-1]) + 1
+        templates, entries = [], []
+        n = len(clips)
+        for k, clip in enumerate(clips):
+            yield Progress(k, n, f"clip {k + 1}/{n}")
+            views = clip.views or [(0.0, 0.0)] * len(clip.videos)
+            for v, (video, view) in enumerate(zip(clip.videos, views)):
+                part = iter_footage_templates(video, db, clip.start, clip.end, plate)
+                X, spans, fps = yield from relay(part, _within_clip(k, v, len(clip.videos), n))
+                templates.append(X)
+                entries += window_entries(clip.motion, spans, fps, view, video, take,
+                                          clip.action)
+            take += 1
+        yield Progress(n, n, "refitting the eigenspace and the B-tree")
+        new = db.with_entries(np.concatenate(templates), entries, db.template.get_params())
+    finally:
+        db.close()
+    new.save(database_path)
+    new.path = str(database_path)
+    return new
+
+
+def _within_clip(k, v, n_videos, n_clips):
+    """Rescale video ``v``'s progress (of clip ``k``) to clips done of ``n_clips``."""
+    def rescale(progress):
+        return Progress(k + (v + progress.fraction) / n_videos, n_clips,
+                        f"clip {k + 1}/{n_clips}")
+    return rescale
+
+
+def add_footage(database_path, clips, plate=None, progress=None, should_cancel=None):
+    """Add footage clips to a database file (see :func:`iter_add_footage`).
+
+    Returns
+    -------
+    MotionDatabase
+        The saved database.
+    """
+    return drive(iter_add_footage(database_path, clips, plate), progress, should_cancel,
+                 "adding footage cancelled; the database is unchanged")
+
+
+def _frame(value, row, name, base):
+    value = (value or "").strip()
+    if not value:
+        return None
+    try:
+        return int(value) - base
+    except ValueError:
+        raise InputError(f"row {row}: {name} must be a frame number, got {value!r}") from None
+
+
+CSV_FIELDS = ("video", "motion", "start", "end", "azimuth", "elevation", "action")
+
+
+def read_clip_csv(path, frame_base=0, columns=None, motions=None):
+    """Labelled clips from a CSV file.
+
+    Columns (header row required): ``video, motion, start, end`` and optionally
+    ``azimuth, elevation, action``. ``video`` is relative to the CSV's folder
+    unless absolute; ``start``/``end`` may be empty (the whole clip) and count
+    from ``frame_base`` (1 for 1-based labels such as Le2i's).
+
+    Parameters
+    ----------
+    columns : dict of str, optional
+        Another layout: each field as a format string of the file's columns,
+        e.g. Le2i's ``labels.csv`` is read with ``{"video": "{room}/Videos/{video}",
+        "motion": "{label}", "start": "{fall_start_frame}", "end": "{fall_end_frame}"}``.
+    motions : collection of str, optional
+        Keep only rows of these motions (e.g. ``{"fall"}``).
+    """
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such CSV file")
+    layout = {f: "{" + f + "}" for f in CSV_FIELDS}
+    unknown = sorted(set(columns or {}) - set(CSV_FIELDS))
+    if unknown:
+        raise InputError(f"unknown CSV field(s) {', '.join(unknown)}; fields are "
+                         f"{', '.join(CSV_FIELDS)}")
+    layout.update(columns or {})
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        header = set(reader.fieldnames or ())
+        needed = {name for f in ("video", "motion", "start", "end")
+                  for name in _placeholders(layout[f])}
+        missing = needed - header
+        if missing:
+            raise InputError(f"{path}: missing column(s) {', '.join(sorted(missing))}")
+
+        def field(row, name):
+            keys = _placeholders(layout[name])
+            if any(k not in header for k in keys):
+                return ""  # an optional field the file does not have
+            return layout[name].format(**{k: row[k] or "" for k in keys}).strip()
+
+        clips = []
+        for row_no, row in enumerate(reader, start=2):
+            motion = field(row, "motion")
+            if motions is not None and motion not in motions:
+                continue
+            video = pathlib.Path(field(row, "video"))
+            video = video if video.is_absolute() else path.parent / video
+            view = ()
+            if field(row, "azimuth"):
+                try:
+                    view = ((float(field(row, "azimuth")), float(field(row, "elevation") or 0.0)),)
+                except ValueError:
+                    raise InputError(f"row {row_no}: azimuth/elevation must be degrees") from None
+            clips.append(FootageClip((str(video),), motion,
+                                     _frame(field(row, "start"), row_no, "start", frame_base),
+                                     _frame(field(row, "end"), row_no, "end", frame_base), view,
+                                     field(row, "action")))
+    if not clips:
+        raise InputError(f"{path}: no rows" + (f" of motion(s) {', '.join(sorted(motions))}"
+                                                if motions is not None else ""))
+    return clips
+
+
+def _placeholders(fmt):
+    return [name for _, name, _, _ in string.Formatter().parse(fmt) if name]
+
+
+def list_takes(database):
+    """The footage takes of a database: dicts of take, motion, action, sources, frames, entries."""
+    takes = {}
+    for e in database.entries:
+        if e.origin != "footage":
+            continue
+        t = takes.setdefault(e.take, {"take": e.take, "motion": e.motion, "action": e.action,
+                                      "sources": [], "frames": [e.frame_start, e.frame_end],
+                                      "entries": 0})
+        if e.source not in t["sources"]:
+            t["sources"].append(e.source)
+        t["frames"] = [min(t["frames"][0], e.frame_start), max(t["frames"][1], e.frame_end)]
+        t["entries"] += 1
+    return [takes[k] for k in sorted(takes)]
+
+
+def remove_takes(database_path, takes):
+    """Remove footage takes (by number) from a database file; returns the saved database."""
+    db = MotionDatabase.load(database_path)
+    try:
+        _check_writable(database_path)
+        takes = {int(t) for t in takes}
+        present = {e.take for e in db.entries if e.origin == "footage"}
+        unknown = sorted(takes - present)
+        if unknown:
+            raise InputError(f"no footage takes {unknown} in {database_path} "
+                             f"(it has {sorted(present) or 'none'})")
+        new = db.without_entries([i for i, e in enumerate(db.entries)
+                                  if e.origin == "footage" and e.take in takes])
+    finally:
+        db.close()
+    new.save(database_path)
+    new.path = str(database_path)
+    return new

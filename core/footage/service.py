@@ -1,0 +1,84 @@
+"""Video file → capture JSON: the one function behind ``eigenmotion capture``."""
+
+import json
+import os
+import pathlib
+import tempfile
+import time
+
+from ..errors import InputError
+from ..jobs import Progress, drive
+from ..method.database import MotionDatabase
+from .capture import CaptureAnalyzer, segments_to_json
+from .silhouettes import open_footage, silhouettes
+
+__all__ = ["capture_video", "write_json"]
+
+
+def iter_capture_video(video, database, start=0, end=None, plate=None, threshold=None,
+                       previews=False):
+    """Generator form of :func:`capture_video`: yields a :class:`~..jobs.Progress` every 25
+    frames (frames of the chosen range), returns (doc, segments)."""
+    db = database if isinstance(database, MotionDatabase) else MotionDatabase.load(database)
+    info = open_footage(video)
+    analyzer = CaptureAnalyzer(db, info.fps, threshold=threshold, previews=previews)
+    last = info.frame_count - 1 if end is None else min(int(end), info.frame_count - 1)
+    total = max(0, last - start + 1)
+    decoded = 0
+    for i, mask in silhouettes(video, start, end, plate=plate):
+        analyzer.feed(i, mask)
+        decoded = i + 1
+        if i % 25 == 0:
+            yield Progress(i - start, total, f"frame {i - start}/{total}")
+    if decoded == 0:
+        raise InputError(f"{video}: zero frames decoded in the range {start}-{end}")
+    segments = analyzer.segments()
+    return segments_to_json(video, info.fps, decoded, db.path or "", segments), segments
+
+
+def capture_video(video, database, start=0, end=None, plate=None, threshold=None,
+                  progress=None, should_cancel=None, previews=False):
+    """Silhouettes, windows and segments of one clip.
+
+    Parameters
+    ----------
+    video : str
+        Video file or image-sequence folder.
+    database : str or MotionDatabase
+    start, end : int
+        0-based frame range (``end`` inclusive, None: to the end).
+    plate : ndarray, optional
+        Clean background image.
+    threshold : float, optional
+        Acceptance distance (default: the database's).
+    progress : callable(Progress), optional
+    should_cancel : callable() -> bool, optional
+    previews : bool, default False
+        Keep a preview picture of each segment's template (``Segment.thumbnail``).
+
+    Returns
+    -------
+    (dict, list of Segment, float seconds)
+        The JSON document, the segments, and the wall time.
+    """
+    t0 = time.perf_counter()
+    doc, segments = drive(iter_capture_video(video, database, start, end, plate, threshold,
+                                             previews),
+                          progress, should_cancel, "capture cancelled; nothing was written")
+    return doc, segments, time.perf_counter() - t0
+
+
+def write_json(doc, path):
+    """Write the capture JSON atomically."""
+    path = pathlib.Path(path)
+    if not path.parent.is_dir():
+        raise InputError(f"cannot write {str(path)!r}: folder {str(path.parent)!r} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(doc, fh, indent=1)
+        os.replace(tmp, path)
+    except BaseException:
+        pathlib.Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

@@ -1,0 +1,339 @@
+"""Footage → person silhouettes: one static, uncalibrated camera, no markers.
+
+The background is a *running median plate* (see :class:`RunningPlate`),
+started from the median of the first seconds of the clip and updated as the
+video plays, with no frame history kept, so memory does not grow with the
+video's length. A person who moves never settles into it; one who lies still
+after a fall stays visible for several seconds before fading into it. A clean
+background image given by the user replaces it. Each frame is compared with
+the plate in a way that ignores shadows and lighting changes (darker or
+brighter, same chromaticity), cleaned with morphology, and the person is the
+largest blob, tracked from frame to frame so that a chair moved in a corner
+does not take over.
+"""
+
+import pathlib
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["FootageInfo", "open_footage", "iter_frames", "read_plate", "RunningPlate",
+           "SilhouetteExtractor", "silhouettes"]
+
+_IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".exr", ".webp"}
+
+
+@dataclass(frozen=True)
+class FootageInfo:
+    """What a footage source holds."""
+
+    path: str
+    fps: float
+    frame_count: int
+    width: int
+    height: int
+    is_sequence: bool
+
+
+def _sequence_files(folder):
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in _IMAGE_SUFFIXES)
+    if not files:
+        raise InputError(f"{folder}: folder holds no images ({', '.join(sorted(_IMAGE_SUFFIXES))})")
+    return files
+
+
+def open_footage(path, fps=None):
+    """Describe a video file or an image-sequence folder, checking that it decodes.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    fps : float, optional
+        Frame rate of an image sequence (default 25), or an override.
+
+    Raises
+    ------
+    InputError
+        Missing, unreadable, an unknown codec, or zero frames; names the file.
+    """
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such video file or image folder")
+    if path.is_dir():
+        files = _sequence_files(path)
+        first = cv2.imread(str(files[0]), cv2.IMREAD_COLOR)
+        if first is None:
+            raise InputError(f"{files[0]}: cannot read this image")
+        return FootageInfo(str(path), float(fps or 25.0), len(files), first.shape[1], first.shape[0],
+                           True)
+    cap = cv2.VideoCapture(str(path))
+    try:
+        if not cap.isOpened():
+            raise InputError(f"{path}: cannot open this video (unknown format or codec)")
+        ok, frame = cap.read()
+        if not ok or frame is None:
+            raise InputError(f"{path}: the video has no decodable frames (zero frames or unknown codec)")
+        rate = float(fps or cap.get(cv2.CAP_PROP_FPS) or 25.0)
+        count = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+        return FootageInfo(str(path), rate if rate > 0 else 25.0, count, frame.shape[1],
+                           frame.shape[0], False)
+    finally:
+        cap.release()
+
+
+def iter_frames(path, start=0, end=None, every=1):
+    """Yield (index, BGR uint8 frame) from a video or image folder, 0-based, ``end`` inclusive."""
+    path = pathlib.Path(path)
+    if path.is_dir():
+        for i, f in enumerate(_sequence_files(path)):
+            if i < start or (end is not None and i > end) or (i - start) % every:
+                continue
+            img = cv2.imread(str(f), cv2.IMREAD_COLOR)
+            if img is None:
+                raise InputError(f"{f}: cannot read this image")
+            yield i, img
+        return
+    cap = cv2.VideoCapture(str(path))
+    try:
+        if not cap.isOpened():
+            raise InputError(f"{path}: cannot open this video (unknown format or codec)")
+        i = 0
+        while end is None or i <= end:
+            if i < start or (i - start) % every:
+                if not cap.grab():
+                    break
+            else:
+                ok, frame = cap.read()
+                if not ok:
+                    break
+                yield i, frame
+            i += 1
+    finally:
+        cap.release()
+
+
+def read_plate(path, shown=None):
+    """A clean background image (BGR uint8); ``shown`` names it in the error (default: path)."""
+    plate = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if plate is None:
+        raise InputError(f"{shown or path}: cannot read the background plate image")
+    return plate
+
+
+def _work(frame, width):
+    h, w = frame.shape[:2]
+    if w == width:
+        return frame
+    return cv2.resize(frame, (width, int(round(h * width / w))), interpolation=cv2.INTER_AREA)
+
+
+class RunningPlate:
+    """Causal running-median background (the approximate median of McFarlane & Schofield).
+
+    Started from the exact median of look-ahead samples, the plate then moves
+    each pixel one ``step`` towards every new sample: it converges to the
+    median of recent frames at the cost of one comparison per pixel, with no
+    frame history kept at all. A region that changes by ``d`` grey levels is
+    absorbed after about ``d / step`` samples — for a person lying still
+    (a contrast of ~60 levels) about ``60 / 2 × 0.4 s ≈ 12 s``.
+
+    Parameters
+    ----------
+    fps : float
+    sample_seconds : float, default 0.4
+        Time between updates.
+    step : int, default 2
+        Grey levels a pixel moves per update.
+    """
+
+    def __init__(self, fps, sample_seconds=0.4, step=2):
+        self.every = max(1, int(round(sample_seconds * fps)))
+        self.step = int(step)
+        self.plate = None
+
+    def bootstrap(self, frames):
+        """Start from the exact median of look-ahead frames (the first seconds)."""
+        frames = list(frames)
+        if not frames:
+            raise InputError("no frames to start the background from")
+        self.plate = np.median(np.stack(frames), axis=0).astype(np.uint8)
+
+    def update(self, index, frame):
+        """Move the plate towards ``frame`` at sampling instants; returns the plate."""
+        if index % self.every == 0:
+            up = cv2.compare(frame, self.plate, cv2.CMP_GT)
+            down = cv2.compare(frame, self.plate, cv2.CMP_LT)
+            plate = cv2.add(self.plate, cv2.bitwise_and(up, self.step))
+            self.plate = cv2.subtract(plate, cv2.bitwise_and(down, self.step))
+        return self.plate
+
+
+CACHE_BYTES = 64 * 2 ** 20  # working frames kept between the two passes (~45 s at 160x120)
+
+
+def _first_pass(path, start, end, width, every, cache_bytes):
+    """Plate samples (every ``every``-th working frame) and, while they fit in
+    ``cache_bytes``, all working frames, so that a short clip is decoded once."""
+    samples, cache, size = [], [], 0
+    for i, frame in iter_frames(path, start, end):
+        small = _work(frame, width)
+        if (i - start) % every == 0:
+            samples.append(small)
+        if cache is not None:
+            size += small.nbytes
+            if size > cache_bytes:
+                cache = None  # a long clip: decode it again rather than hold it
+            else:
+                cache.append((i, small))
+    return samples, cache
+
+
+def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip",
+                bootstrap_seconds=4.0, bootstrap_samples=48, cache_bytes=CACHE_BYTES):
+    """Stream (index, silhouette uint8) over a clip with a running plate.
+
+    Parameters
+    ----------
+    path : str
+        Video or image folder.
+    start, end : int
+        0-based frame range, ``end`` inclusive.
+    width : int
+        Working width in pixels (frames are downscaled, aspect kept).
+    plate : ndarray, optional
+        Clean background image (any size); replaces the running median.
+    bootstrap : {"clip", "head"}, default "clip"
+        Where the running median starts from: the median of
+        ``bootstrap_samples`` frames spread over the whole range (a first
+        pass; a person who sits still at the start but moves later is not
+        baked into the background), or of the first ``bootstrap_seconds``
+        only (one pass, for live or very long footage).
+    bootstrap_seconds : float
+        Look-ahead of the "head" start.
+    bootstrap_samples : int
+        Frames kept for the "clip" start.
+    cache_bytes : int
+        The "clip" start keeps the working frames of its first pass up to this
+        many bytes (64 MiB: about 45 s at 160×120), so a clip that fits is
+        decoded once; a longer one is decoded twice. Memory is bounded either way.
+    """
+    info = open_footage(path)
+    if plate is not None:
+        ex = SilhouetteExtractor(_work(np.asarray(plate, dtype=np.uint8), width))
+        for i, frame in iter_frames(path, start, end):
+            yield i, ex(frame)
+        return
+    if bootstrap not in ("clip", "head"):
+        raise InputError(f"bootstrap must be 'clip' or 'head', got {bootstrap!r}")
+    running = RunningPlate(info.fps)
+    cache = None
+    if bootstrap == "clip":
+        last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
+        every = max(1, (last - start + 1) // max(1, int(bootstrap_samples)))
+        boot_end = start - 1  # the running update starts at once
+        samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
+        running.bootstrap(samples)
+    else:
+        boot_end = start + int(bootstrap_seconds * info.fps)
+        if end is not None:
+            boot_end = min(boot_end, end)
+        running.bootstrap([_work(f, width) for _, f in iter_frames(path, start, boot_end,
+                                                                   running.every)])
+    frames = cache if cache is not None else \
+        ((i, _work(f, width)) for i, f in iter_frames(path, start, end))
+    ex = SilhouetteExtractor(running.plate)
+    for i, small in frames:
+        ex.set_plate(running.update(i - start, small) if i > boot_end else running.plate)
+        yield i, ex(small)
+
+
+class SilhouetteExtractor:
+    """Background subtraction with shadow suppression, morphology and blob tracking.
+
+    Parameters
+    ----------
+    plate : ndarray of uint8, shape (h, w, 3)
+        Background at the working resolution.
+    threshold : float, default 28
+        Colour distance (0–441) above which a pixel differs from the plate.
+    shadow_ratio : (float, float), default (0.45, 1.8)
+        A pixel whose brightness is this many times the plate's, with the same
+        chromaticity, is a shadow or a lighting change (camera exposure
+        adapting when someone walks in), not the person.
+    chroma_tolerance : float, default 0.035
+        Largest chromaticity difference still counted as shadow.
+    min_area : float, default 0.002
+        Smallest blob, as a fraction of the frame, that can be a person.
+    """
+
+    def __init__(self, plate, threshold=28.0, shadow_ratio=(0.45, 1.8), chroma_tolerance=0.035,
+                 min_area=0.002):
+        plate = np.asarray(plate)
+        if plate.ndim != 3 or plate.shape[2] != 3 or plate.dtype != np.uint8:
+            raise InputError(f"plate must be a uint8 BGR image, got shape {plate.shape} {plate.dtype}")
+        self.threshold = threshold
+        self.shadow_ratio = shadow_ratio
+        self.chroma_tolerance = chroma_tolerance
+        self.min_area = min_area
+        self.plate = None
+        self.set_plate(plate)
+        self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
+        self._close = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
+        self._last = None
+
+    def set_plate(self, plate):
+        """Use another background image (same shape)."""
+        if plate is self.plate:
+            return
+        self.plate = plate
+        p = plate.astype(np.float32)
+        self._plate_f = p
+        self._plate_sum = (cv2.transform(p, np.ones((1, 3), np.float32)) + 1.0).reshape(-1)
+        self._plate_chroma = p.reshape(-1, 3) / self._plate_sum[:, None]
+
+    def __call__(self, frame):
+        """Silhouette (uint8 0/255, plate shape) of the person in one BGR frame."""
+        small = _work(frame, self.plate.shape[1])
+        if small.shape != self.plate.shape:
+            raise InputError(f"frame of shape {frame.shape} does not match the plate")
+        f = small.astype(np.float32)
+        d = f - self._plate_f
+        fg = cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2
+        # The shadow test only where the colour changed: a few percent of the frame.
+        changed = np.flatnonzero(fg)
+        px = f.reshape(-1, 3)[changed]
+        s = px.sum(axis=1) + 1.0
+        ratio = s / self._plate_sum[changed]
+        chroma = np.abs(px / s[:, None] - self._plate_chroma[changed]).sum(axis=1)
+        shadow = (ratio > self.shadow_ratio[0]) & (ratio < self.shadow_ratio[1]) & \
+            (chroma < self.chroma_tolerance)
+        mask = np.zeros(fg.size, np.uint8)
+        mask[changed[~shadow]] = 255
+        mask = mask.reshape(fg.shape)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
+        return self._person(mask)
+
+    def _person(self, mask):
+        n, labels, stats, centres = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        areas = stats[1:, cv2.CC_STAT_AREA].astype(np.float64)
+        blobs = np.flatnonzero(areas >= self.min_area * mask.size)
+        if not blobs.size:
+            self._last = None
+            return np.zeros_like(mask)
+        score = areas[blobs]
+        if self._last is not None:
+            # Big and near where the person was: area discounted by distance moved.
+            diag = float(np.hypot(*mask.shape))
+            moved = np.linalg.norm(centres[blobs + 1] - self._last, axis=1)
+            score = score / (1.0 + 4.0 * moved / diag)
+        best = int(blobs[np.argmax(score)]) + 1  # the first of equals, as max() picked
+        self._last = centres[best]
+        out = (labels == best).astype(np.uint8) * 255
+        # Fill interior holes (a shirt the colour of the wall behind it).
+        filled = out.copy()
+        cv2.floodFill(filled, None, (0, 0), 255)
+        return out | (255 - filled)

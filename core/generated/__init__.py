@@ -1,0 +1,1 @@
+"""Generated data: procedural stick-figure footage with known ground truth."""

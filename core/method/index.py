@@ -1,0 +1,289 @@
+"""B-tree index of eigen-coordinates with exact nearest-neighbour search (eq. 10).
+
+Points are stored in an SQLite table whose ``key`` column — the quantised
+eigen-coordinates, see :class:`~.quantiser.Quantiser` — carries an SQLite
+index, i.e. a real on-disk B-tree. Because the key's most significant digit is
+the first eigen-coordinate, every group of cells that shares a digit prefix is
+one contiguous key range.
+
+Why the search goes beyond the patent's lookup: looking up only the query's
+own cell misses the true nearest point whenever it lies across a section
+boundary, and with many digits most cells are empty. :meth:`BTreeIndex.search`
+instead walks the digit-prefix tree best-first: each prefix (a key range) gets
+a lower bound on the distance from the query to anything inside it, ranges are
+visited in increasing bound order, and the walk stops as soon as the next bound
+exceeds the k-th best distance found — the same answer as brute force.
+
+The walk reads the points in key order, exactly as the B-tree stores them,
+from a key-sorted copy held in memory (one ``ORDER BY key`` scan at load):
+a range lookup is then a bisection costing microseconds, where an SQL round
+trip per range would cost tens of microseconds. ``mode="cell"`` is the patent's
+single-cell lookup and goes through SQL.
+"""
+
+import heapq
+import os
+import sqlite3
+
+import numpy as np
+
+from ..errors import DatabaseError, InputError, NotFittedError
+from ..validation import as_float_matrix, check_positive_int
+from .quantiser import Quantiser
+
+__all__ = ["BTreeIndex", "brute_force_search"]
+
+_MODES = ("exact", "approximate", "cell")
+
+
+def brute_force_search(points, queries, k=1, ids=None):
+    """Exact k nearest neighbours by scanning every point (the oracle).
+
+    Parameters
+    ----------
+    points : array-like, shape (n, d)
+    queries : array-like, shape (nq, d)
+    k : int
+    ids : array-like of int64, shape (n,), optional
+        Labels returned instead of row numbers.
+
+    Returns
+    -------
+    distances : ndarray of float32, shape (nq, k)
+        Euclidean distances, ascending; ``inf`` where fewer than k points exist.
+    ids : ndarray of int64, shape (nq, k)
+        ``-1`` where fewer than k points exist.
+    """
+    P = as_float_matrix(points, "points")
+    Q = as_float_matrix(queries, "queries", n_features=P.shape[1])
+    k = check_positive_int(k, "k")
+    labels = np.arange(P.shape[0], dtype=np.int64) if ids is None else np.asarray(ids, np.int64)
+    kk = min(k, P.shape[0])
+    # Candidates from the fast ‖p‖² − 2p·q expansion, then exact float64 re-ranking:
+    # the expansion cancels badly for near neighbours, so it only shortlists.
+    shortlist = min(P.shape[0], kk + 16)
+    pn = np.einsum("ij,ij->i", P, P)
+    dist_out = np.full((Q.shape[0], k), np.inf, dtype=np.float32)
+    ids_out = np.full((Q.shape[0], k), -1, dtype=np.int64)
+    for start in range(0, Q.shape[0], 256):
+        q = Q[start:start + 256]
+        approx = pn[None, :] - 2.0 * (q @ P.T)
+        cand = np.argpartition(approx, shortlist - 1, axis=1)[:, :shortlist]
+        diff = P[cand].astype(np.float64) - q[:, None, :].astype(np.float64)
+        exact = np.einsum("ijk,ijk->ij", diff, diff)
+        order = np.argsort(exact, axis=1, kind="stable")[:, :kk]
+        dist_out[start:start + len(q), :kk] = np.sqrt(np.take_along_axis(exact, order, 1))
+        ids_out[start:start + len(q), :kk] = labels[np.take_along_axis(cand, order, 1)]
+    return dist_out, ids_out
+
+
+def write_points(conn, table, ids, keys, coords):
+    """Store points in ``table(id, key, coords)`` with a B-tree index on ``key``."""
+    conn.execute(f"CREATE TABLE {table} (id INTEGER PRIMARY KEY, key INTEGER NOT NULL, "
+                 "coords BLOB NOT NULL)")
+    rows = ((int(i), int(key), c.tobytes()) for i, key, c in zip(ids, keys, coords))
+    conn.executemany(f"INSERT INTO {table} (id, key, coords) VALUES (?, ?, ?)", rows)
+    conn.execute(f"CREATE INDEX {table}_key ON {table}(key)")
+
+
+def read_points(conn, table, n_dims):
+    """Read ``table`` in key order: (ids int64 (n,), keys int64 (n,), coords float32 (n, d))."""
+    rows = conn.execute(f"SELECT id, key, coords FROM {table} ORDER BY key, id").fetchall()
+    ids = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
+    keys = np.fromiter((r[1] for r in rows), dtype=np.int64, count=len(rows))
+    blob = b"".join(r[2] for r in rows)
+    if len(blob) != len(rows) * n_dims * 4:
+        raise DatabaseError(f"table {table!r} holds coordinates of the wrong length "
+                            f"(expected {n_dims} float32 per point)")
+    coords = np.frombuffer(blob, dtype=np.float32).reshape(len(rows), n_dims)
+    return ids, keys, coords
+
+
+class BTreeIndex:
+    """Nearest-neighbour index over eigen-coordinates, stored in an SQLite B-tree.
+
+    Parameters
+    ----------
+    n_digits : int, default 8
+        K, leading coordinates in the key.
+    n_sections : int, default 8
+        R, sections per coordinate.
+    section_width : float or array-like or None, default None
+        L, see :class:`~.quantiser.Quantiser`.
+    leaf_size : int, default 32
+        A key range with at most this many points is scanned directly rather
+        than split further.
+    scan_below : int, default 2048
+        With at most this many points, exact and approximate searches scan
+        them all: faster than the tree walk at that size, and the same answer.
+    path : str, default ":memory:"
+        SQLite file that holds the B-tree when the index is built on its own
+        (it must not exist yet). A :class:`~.database.MotionDatabase` stores
+        its index in its own file instead.
+
+    Attributes
+    ----------
+    quantiser_ : Quantiser
+    connection_ : sqlite3.Connection
+    ids_, keys_ : ndarray of int64, shape (n,)
+        Point ids and keys, in key order.
+    coords_ : ndarray of float32, shape (n, d)
+        Coordinates in key order.
+    """
+
+    def __init__(self, n_digits=8, n_sections=8, section_width=None, leaf_size=32,
+                 path=":memory:", scan_below=2048):
+        self.n_digits = n_digits
+        self.n_sections = n_sections
+        self.section_width = section_width
+        self.leaf_size = leaf_size
+        self.path = path
+        self.scan_below = scan_below
+
+    def fit(self, Y, ids=None):
+        """Quantise the points, store them in the B-tree and load them for search.
+
+        Parameters
+        ----------
+        Y : array-like, shape (n, d)
+            Eigen-coordinates.
+        ids : array-like of int, shape (n,), optional
+            Unique labels; default ``0 .. n-1``.
+
+        Returns
+        -------
+        self
+        """
+        check_positive_int(self.leaf_size, "leaf_size")
+        Y = as_float_matrix(Y, "Y")
+        ids = np.arange(Y.shape[0], dtype=np.int64) if ids is None else np.asarray(ids, np.int64)
+        if ids.shape != (Y.shape[0],) or np.unique(ids).size != ids.size:
+            raise InputError(f"ids must be {Y.shape[0]} unique integers")
+        if self.path != ":memory:" and os.path.exists(self.path):
+            raise InputError(f"index file {self.path!r} already exists; choose a new path")
+        quantiser = Quantiser(self.n_digits, self.n_sections, self.section_width).fit(Y)
+        conn = sqlite3.connect(self.path)
+        with conn:
+            write_points(conn, "points", ids, quantiser.keys(Y), Y)
+        return self.load(conn, "points", quantiser, Y.shape[1])
+
+    def load(self, conn, table, quantiser, n_dims):
+        """Attach to points already stored in ``table`` of an open SQLite database."""
+        self.quantiser_ = quantiser
+        self.connection_ = conn
+        self.table_ = table
+        self.ids_, self.keys_, self.coords_ = read_points(conn, table, n_dims)
+        self.n_features_in_ = int(n_dims)
+        self.leaf_size_ = check_positive_int(self.leaf_size, "leaf_size")
+        return self
+
+    @property
+    def ntotal(self):
+        """Number of stored points."""
+        return int(self.ids_.size) if hasattr(self, "ids_") else 0
+
+    def search(self, queries, k=1, mode="exact", max_leaves=16):
+        """k nearest stored points of each query.
+
+        Parameters
+        ----------
+        queries : array-like, shape (nq, d) or (d,)
+        k : int, default 1
+        mode : {"exact", "approximate", "cell"}, default "exact"
+            ``exact`` returns the brute-force answer; ``approximate`` stops
+            after scanning ``max_leaves`` key ranges (best bound first);
+            ``cell`` is the patent's lookup of the query's own cell only.
+        max_leaves : int, default 16
+            Probe budget of ``approximate`` mode.
+
+        Returns
+        -------
+        distances : ndarray of float32, shape (nq, k)
+            Euclidean distances, ascending; ``inf`` pads missing neighbours.
+        ids : ndarray of int64, shape (nq, k)
+            ``-1`` pads missing neighbours.
+        """
+        if not hasattr(self, "ids_"):
+            raise NotFittedError("this BTreeIndex is empty: call fit(Y) first")
+        if mode not in _MODES:
+            raise InputError(f"mode must be one of {_MODES}, got {mode!r}")
+        k = check_positive_int(k, "k")
+        budget = check_positive_int(max_leaves, "max_leaves") if mode == "approximate" else None
+        Q = np.atleast_2d(queries) if np.ndim(queries) == 1 else queries
+        Q = as_float_matrix(Q, "queries", n_features=self.n_features_in_)
+        dist_out = np.full((Q.shape[0], k), np.inf, dtype=np.float32)
+        ids_out = np.full((Q.shape[0], k), -1, dtype=np.int64)
+        if mode != "cell" and self.ntotal <= self.scan_below:
+            # A small index is faster to scan than to walk; the answer is the same.
+            for row, q in enumerate(Q):
+                d, i = _merge(np.empty(0), np.empty(0, np.int64), q, self.coords_, 0, k)
+                dist_out[row, :d.size] = np.sqrt(d)
+                ids_out[row, :i.size] = self.ids_[i]
+            return dist_out, ids_out
+        for row, q in enumerate(Q):
+            if mode == "cell":
+                d, i = self._search_cell(q, k)
+            else:
+                d, i = self._search_tree(q, k, budget)
+            dist_out[row, :d.size] = np.sqrt(d)
+            ids_out[row, :i.size] = i
+        return dist_out, ids_out
+
+    def _search_cell(self, q, k):
+        key = int(self.quantiser_.keys(q[None, :])[0])
+        rows = self.connection_.execute(
+            f"SELECT id, coords FROM {self.table_} WHERE key = ?", (key,)).fetchall()
+        if not rows:
+            return np.empty(0), np.empty(0, np.int64)
+        ids = np.array([r[0] for r in rows], dtype=np.int64)
+        pts = np.frombuffer(b"".join(r[1] for r in rows), np.float32).reshape(len(rows), -1)
+        diff = (pts - q).astype(np.float64)
+        dist = np.einsum("ij,ij->i", diff, diff)
+        order = np.argsort(dist, kind="stable")[:k]
+        return dist[order], ids[order]
+
+    def _search_tree(self, q, k, budget):
+        """Best-first walk of the digit-prefix tree; squared distances out."""
+        keys, coords = self.keys_, self.coords_
+        gaps = self.quantiser_.gap_table(q)
+        n_digits, r = gaps.shape
+        span = int(r ** n_digits)
+        best_d = np.full(k, np.inf)
+        best_i = np.full(k, -1, dtype=np.int64)
+        worst = np.inf
+        # Heap entries: (bound, tie-break, depth, first row, end row, key prefix).
+        heap = [(0.0, 0, 0, 0, keys.size, 0)]
+        counter, leaves = 1, 0
+        while heap:
+            bound, _, depth, lo, hi, prefix = heapq.heappop(heap)
+            if bound >= worst:
+                break
+            if hi - lo <= self.leaf_size_ or depth == n_digits:
+                best_d, best_i = _merge(best_d, best_i, q, coords[lo:hi], lo, k)
+                worst = best_d[-1]
+                leaves += 1
+                if budget is not None and leaves >= budget:
+                    break
+                continue
+            child_span = span // r ** (depth + 1)
+            edges = (prefix * r + np.arange(r + 1, dtype=np.int64)) * child_span
+            cuts = np.searchsorted(keys[lo:hi], edges) + lo
+            child_bounds = bound + gaps[depth]
+            for j in np.flatnonzero(cuts[1:] > cuts[:-1]):
+                cb = float(child_bounds[j])
+                if cb < worst:
+                    heapq.heappush(heap, (cb, counter, depth + 1, int(cuts[j]), int(cuts[j + 1]),
+                                          prefix * r + int(j)))
+                    counter += 1
+        found = best_i >= 0
+        return best_d[found], self.ids_[best_i[found]]
+
+
+def _merge(best_d, best_rows, q, pts, offset, k):
+    """Fold one scanned range into the running top-k (squared distances, row numbers)."""
+    diff = pts - q
+    dist = np.einsum("ij,ij->i", diff, diff, dtype=np.float64)
+    all_d = np.concatenate([best_d, dist])
+    all_i = np.concatenate([best_rows, np.arange(offset, offset + pts.shape[0], dtype=np.int64)])
+    order = np.argsort(all_d, kind="stable")[:k]
+    return all_d[order], all_i[order]

@@ -1,0 +1,349 @@
+"""Motion templates: one image that summarises a silhouette clip (patent claim 2).
+
+A clip of binary silhouettes ``(T, H, W)`` becomes a single float32 image:
+
+* ``mode="difference"`` (the patent's main form): the difference images of
+  frames *t* and *t + step* (pixels that did not change are removed, i.e. the
+  XOR of the two masks) are overlaid;
+* ``mode="overlay"`` (the Fig. 4/5 variant): the background-removed silhouettes
+  themselves are overlaid;
+* ``mode="both"``: the two side by side, an image of ``size × 2·size`` — how
+  the figure moved and the posture it moved through. Difference images alone
+  are blind to posture: a seated person waving, a walk seen end-on and a fall
+  can leave similar scatters of changed pixels, while their overlaid
+  silhouettes (a seated block, an upright column, a body ending on the floor)
+  differ.
+
+``weighting="recency"`` weights later frames more, as in a motion history
+image, so that the template also encodes the direction of the motion.
+
+``phases=2`` (the default) overlays the first and the second half of the clip
+separately and puts the two images side by side (motion: first half, second
+half; posture likewise), so the template also says *when* the figure moved
+and what it looked like before and after. One overlay of a whole window
+cannot: a walk that ends in a fall, and a walk across the room, leave the same
+smear of changed pixels, while their halves (upright strides, then a body
+going down and lying) do not. On the Le2i footage this took the fall F1 from
+0.72 to 0.86 (``bench/capture.py``); see ``bench/template.py`` for the
+synthetic views.
+
+Every frame is first cropped to the figure's bounding box over the whole clip
+(with a margin, keeping the aspect ratio) and resized to ``size × size``, so
+the template does not depend on where the person stands in the frame or how
+large they appear, and a difference is measured at template resolution. The
+overlay is optionally edge-filtered (LoG or Sobel, claim 4), raster scanned
+and scaled to unit L2 norm (eq. 1).
+"""
+
+import functools
+
+import cv2
+import numpy as np
+
+from ..errors import InputError, StillMotionError
+from ..params import TemplateParams, typed_params
+from ..validation import as_silhouettes, check_positive_int
+
+__all__ = ["MotionTemplate"]
+
+_D = TemplateParams  # the one home of the defaults of MotionTemplate's parameters
+_MODES = ("difference", "overlay", "both")
+_WEIGHTINGS = ("uniform", "recency")
+_FILTERS = (None, "log", "sobel")
+
+
+@functools.lru_cache(maxsize=64)
+def _area_matrix(n_in, n_out):
+    """(n_out, n_in) float32 weights of area-averaging resampling (rows sum to 1)."""
+    edges = np.linspace(0.0, n_in, n_out + 1)
+    lo, hi = edges[:-1, None], edges[1:, None]
+    pix = np.arange(n_in)[None, :]
+    overlap = np.clip(np.minimum(hi, pix + 1) - np.maximum(lo, pix), 0.0, None)
+    return (overlap / (hi - lo)).astype(np.float32)
+
+
+@functools.lru_cache(maxsize=16)
+def _gauss_matrix(n, sigma):
+    """(n, n) float32 Gaussian smoothing matrix, rows renormalised at the borders."""
+    idx = np.arange(n)
+    g = np.exp(-0.5 * ((idx[:, None] - idx[None, :]) / sigma) ** 2)
+    g[g < 1e-4] = 0.0
+    return (g / g.sum(axis=1, keepdims=True)).astype(np.float32)
+
+
+class MotionTemplate:
+    """Compress a silhouette sequence into one motion template.
+
+    Parameters
+    ----------
+    size : int, default 48
+        Side of the square template image in pixels. Chosen by
+        ``bench/template.py``: top-1 accuracy on held-out views peaks at 32–48
+        and falls from 64 up to the patent's 256, which resolve outline detail
+        that differs between views and bodies; at 32 some small motions seen
+        edge-on no longer register, at 48 every ring view does.
+    step : int, default 2
+        Frame offset of the difference images: frame *t* against *t + step*.
+        At 24–30 fps a single frame moves a walking body seen from the front
+        by less than outline noise; every second frame registers it.
+    mode : {"difference", "overlay", "both"}, default "both"
+        Overlay difference images (claim 2), the silhouettes themselves, or
+        both side by side (the default: see the module docstring).
+    pose_weight : float, default 0.3
+        With ``mode="both"``, the share of the template's energy given to the
+        silhouette overlay (the motion block and the posture block are each
+        normalised, then weighted by ``sqrt(1 - pose_weight)`` and
+        ``sqrt(pose_weight)``): motion stays the main cue, posture breaks its
+        ties. Chosen on the Le2i footage one room at a time
+        (``bench/capture.py``): of 0.2, 0.3, 0.35, 0.4 and 0.5 each room's fall
+        F1 is best at 0.3, so the choice made on one room holds on the other.
+        A travelling walk and a fall leave similar smears of motion; where
+        the body ends up (upright, or on the floor) tells them apart.
+    phases : int, default 2
+        Consecutive parts of the clip overlaid separately and placed side by
+        side, each weighted by recency within its part (see the module
+        docstring). 1 is the patent's single overlay (and what a database
+        saved without this parameter used).
+    weighting : {"uniform", "recency"}, default "recency"
+        Weights rising linearly with time (motion history), or equal weights.
+        A uniform overlay of differences is the same forwards and backwards,
+        so it cannot tell sitting down from standing up, or falling from
+        getting up; recency weighting can, at no cost in accuracy on
+        ``bench/template.py``.
+    margin : float, default 0.1
+        Border added around the figure's bounding box, as a fraction of its
+        longer side.
+    filter : {None, "log", "sobel"}, default None
+        Edge filter applied to the resized template (claim 4).
+    filter_sigma : float, default 1.0
+        Gaussian sigma in template pixels for the LoG filter.
+    min_motion : float, default 0.003
+        A clip whose changed occupancy per difference image (measured on
+        frames averaged over three time steps) is under this fraction of the
+        mean figure area is "still" and has no template. Outline jitter of a
+        person standing still measures 0; a body sitting down seen from the
+        front, the slowest library motion, about 0.008.
+    change_threshold : float, default 0.12
+        Differences are taken between frames already resized to the template
+        size (pixel values are occupancies in [0, 1]) and smoothed; a change
+        smaller than this is "unchanged" and removed. Together with
+        ``smoothing`` it suppresses the pixel-level jitter of real silhouette
+        outlines while keeping moving limbs.
+    smoothing : float, default 0.8
+        Gaussian sigma, in template pixels, applied to each difference image
+        before ``change_threshold``; 0 disables it. The defaults of both were
+        chosen with ``bench/template.py`` and the outline-jitter test.
+    """
+
+    def __init__(self, size=_D.size, step=_D.step, mode=_D.mode, pose_weight=_D.pose_weight,
+                 phases=_D.phases, weighting=_D.weighting, margin=_D.margin, filter=_D.filter,
+                 filter_sigma=_D.filter_sigma, min_motion=_D.min_motion,
+                 change_threshold=_D.change_threshold, smoothing=_D.smoothing):
+        self.size = size
+        self.step = step
+        self.mode = mode
+        self.pose_weight = pose_weight
+        self.phases = phases
+        self.weighting = weighting
+        self.margin = margin
+        self.filter = filter
+        self.filter_sigma = filter_sigma
+        self.min_motion = min_motion
+        self.change_threshold = change_threshold
+        self.smoothing = smoothing
+        self._validate_params()
+
+    # -- parameters ---------------------------------------------------------
+    def _validate_params(self):
+        check_positive_int(self.size, "size", minimum=4)
+        check_positive_int(self.step, "step")
+        check_positive_int(self.phases, "phases")
+        if self.phases > 8:
+            raise InputError(f"phases must be at most 8, got {self.phases}")
+        if self.mode not in _MODES:
+            raise InputError(f"mode must be one of {_MODES}, got {self.mode!r}")
+        if not 0.0 < float(self.pose_weight) < 1.0:
+            raise InputError(f"pose_weight must be between 0 and 1 (exclusive), got {self.pose_weight}")
+        if self.weighting not in _WEIGHTINGS:
+            raise InputError(f"weighting must be one of {_WEIGHTINGS}, got {self.weighting!r}")
+        if self.filter not in _FILTERS:
+            raise InputError(f"filter must be one of {_FILTERS}, got {self.filter!r}")
+        if not 0.0 <= float(self.margin) <= 2.0:
+            raise InputError(f"margin must be between 0 and 2, got {self.margin}")
+        if not float(self.filter_sigma) > 0.0:
+            raise InputError(f"filter_sigma must be > 0, got {self.filter_sigma}")
+        if not 0.0 <= float(self.min_motion) < 1.0:
+            raise InputError(f"min_motion must be in [0, 1), got {self.min_motion}")
+        if not 0.0 <= float(self.change_threshold) < 1.0:
+            raise InputError(f"change_threshold must be in [0, 1), got {self.change_threshold}")
+        if not 0.0 <= float(self.smoothing) <= 8.0:
+            raise InputError(f"smoothing must be between 0 and 8 pixels, got {self.smoothing}")
+
+    def get_params(self):
+        """Return the constructor parameters as a JSON-friendly dict."""
+        return typed_params(TemplateParams, self)
+
+    @property
+    def shape(self):
+        """Shape of the template image: ``(size, phases * size)``, twice as wide for "both"."""
+        blocks = 2 * self.phases if self.mode == "both" else self.phases
+        return (self.size, blocks * self.size)
+
+    @property
+    def n_features(self):
+        """Length of a template vector: ``size * size`` per phase (twice that for "both")."""
+        return self.shape[0] * self.shape[1]
+
+    @property
+    def min_frames(self):
+        """Shortest clip that has a template: ``step + 1`` frames for differences."""
+        return 2 if self.mode == "overlay" else self.step + 1
+
+    # -- computation --------------------------------------------------------
+    def image(self, silhouettes):
+        """Motion template as an image.
+
+        Parameters
+        ----------
+        silhouettes : array-like of bool or uint8, shape (T, H, W)
+            Foreground masks; any non-zero pixel is the figure.
+
+        Returns
+        -------
+        ndarray of float32, shape :attr:`shape`
+            Unit L2 norm.
+
+        Raises
+        ------
+        InputError
+            Wrong shape/dtype, too few frames, or no foreground at all.
+        StillMotionError
+            The figure does not move.
+        """
+        sils = as_silhouettes(silhouettes, min_frames=self.min_frames)
+        img = self._image_unchecked(sils)
+        if img is None:
+            if not sils.any():
+                raise InputError("silhouettes contain no foreground pixels (nobody in view)")
+            raise StillMotionError(
+                f"no motion in {sils.shape[0]} frames: fewer changed pixels than "
+                f"min_motion={self.min_motion} of the figure area")
+        return img
+
+    def transform(self, silhouettes):
+        """Raster-scanned motion template, shape (n_features,), float32, unit norm.
+
+        See :meth:`image` for parameters and errors.
+        """
+        return self.image(silhouettes).reshape(-1)
+
+    def _image_unchecked(self, sils):
+        """Template of a validated (T, H, W) bool clip, or None if it is still."""
+        frames = self._cropped_frames(sils)
+        if frames is None:
+            return None
+        if self._is_still(frames):
+            return None
+        if self.mode == "difference":
+            return self._phased(frames, motion=True)
+        if self.mode == "overlay":
+            return self._phased(frames, motion=False)
+        motion, pose = self._phased(frames, motion=True), self._phased(frames, motion=False)
+        if motion is None or pose is None:
+            return None
+        w = float(self.pose_weight)
+        return np.concatenate([np.float32(np.sqrt(1.0 - w)) * motion,
+                               np.float32(np.sqrt(w)) * pose], axis=1)
+
+    def _phased(self, frames, motion):
+        """The phases' overlays side by side, (S, phases·S), unit norm; None if empty.
+
+        Phase *p* holds frames ``[a, b)`` of the clip, and for motion the
+        differences whose later frame is in ``[a, b)``, so the phases split
+        the differences without overlap or gaps.
+        """
+        n = frames.shape[0]
+        bounds = np.linspace(0, n, self.phases + 1).round().astype(int)
+        # Difference j compares frames j and j + step: it belongs to the phase of j + step.
+        layers, shift = (self._changes(frames), self.step) if motion else (frames, 0)
+        images = [self._overlay(layers[max(0, a - shift):max(0, b - shift)])
+                  for a, b in zip(bounds[:-1], bounds[1:])]
+        img = np.concatenate(images, axis=1)
+        norm = float(np.linalg.norm(img))
+        if not norm > 0.0:
+            return None
+        return (img / norm).astype(np.float32)
+
+    def _overlay(self, layers):
+        """Weighted sum of (n, S, S) layers, filtered (not normalised); zeros if n = 0."""
+        n = layers.shape[0]
+        if n == 0:
+            return np.zeros((self.size, self.size), dtype=np.float32)
+        if self.weighting == "recency":
+            weights = np.arange(1, n + 1, dtype=np.float32) / n
+        else:
+            weights = np.ones(n, dtype=np.float32)
+        return self._filtered(np.tensordot(weights, layers, axes=1).astype(np.float32))
+
+    def _changes(self, frames):
+        """Difference images with the unchanged parts removed, (T - step, S, S).
+
+        Measured on occupancy at template resolution and smoothed, so a
+        one-pixel wobble of the outline at camera resolution stays under
+        change_threshold while a moving limb does not.
+        """
+        diffs = np.abs(frames[self.step:] - frames[:-self.step])
+        if self.smoothing > 0:
+            blur = _gauss_matrix(self.size, float(self.smoothing))
+            diffs = blur @ diffs @ blur.T
+        diffs[diffs < self.change_threshold] = 0.0
+        return diffs
+
+    def _is_still(self, frames):
+        """True when changed occupancy per difference is under min_motion of the figure.
+
+        Judged on frames averaged over three time steps: outline noise changes
+        at random from frame to frame and averages out, real motion does not.
+        """
+        if frames.shape[0] >= self.step + 3:
+            frames = (frames[:-2] + frames[1:-1] + frames[2:]) / np.float32(3.0)
+        diffs = self._changes(frames)
+        changed = float(diffs.sum())
+        mean_area = float(frames.sum()) / frames.shape[0]
+        return changed == 0.0 or changed / diffs.shape[0] < self.min_motion * mean_area
+
+    def _cropped_frames(self, sils):
+        """Crop every frame to the clip's square bounding box and resize to S×S.
+
+        Returns float32 occupancy in [0, 1] of shape (T, size, size), or None
+        when there is no foreground at all.
+        """
+        union = sils.any(axis=0)
+        rows = np.flatnonzero(union.any(axis=1))
+        if rows.size == 0:
+            return None
+        cols = np.flatnonzero(union.any(axis=0))
+        r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+        h, w = r1 - r0, c1 - c0
+        side = max(int(round(max(h, w) * (1.0 + 2.0 * float(self.margin)))), h, w)
+        top, left = (side - h) // 2, (side - w) // 2
+        area = _area_matrix(side, self.size)
+        # Area-average resampling of all frames at once, A · frame · Aᵀ, restricted to
+        # the columns of A that the crop covers (the padding around it is zero).
+        rows = area[:, top:top + h]
+        cols = area[:, left:left + w]
+        return rows @ sils[:, r0:r1, c0:c1].astype(np.float32) @ cols.T
+
+    def _filtered(self, img):
+        if self.filter == "log":
+            blurred = cv2.GaussianBlur(img, (0, 0), float(self.filter_sigma))
+            return cv2.Laplacian(blurred, cv2.CV_32F, ksize=3)
+        if self.filter == "sobel":
+            gx = cv2.Sobel(img, cv2.CV_32F, 1, 0, ksize=3)
+            gy = cv2.Sobel(img, cv2.CV_32F, 0, 1, ksize=3)
+            return cv2.magnitude(gx, gy)
+        return img
+
+    def __repr__(self):
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"MotionTemplate({args})"

@@ -1,0 +1,1 @@
+"""Cameras and the silhouette rasteriser (what the virtual ring sees)."""

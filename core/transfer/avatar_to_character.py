@@ -1,0 +1,269 @@
+"""Motion of the avatar → any humanoid armature (the user's character).
+
+Rigs differ in names, proportions, rest poses (T or A), bone rolls and even
+bone tails (glTF imports give every bone a token tail). So only *joint
+positions* of the target's rest pose are used: every mapped target bone is
+swung, in hierarchy order, from its rest direction (its joint towards the
+next mapped joint) onto the direction the avatar's bone has in each frame;
+twist follows the parent, the hips copy the avatar's hips rotation, the root
+path is scaled by leg length. A bone map says which target bone plays which
+avatar bone; presets cover common conventions and are detected from names.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..avatar import rig
+from ..errors import InputError
+from .bvh_to_avatar import _rotation_between, _unit
+
+__all__ = ["TARGET_MAPS", "TargetSkeleton", "detect_target_map", "transfer", "save_bone_map",
+           "load_bone_map"]
+
+_SPINE = ("Hips", "Spine", "Chest", "UpperChest", "Neck", "Head")
+_LIMBS = ("Shoulder", "UpperArm", "LowerArm", "Hand", "UpperLeg", "LowerLeg", "Foot", "Toes")
+# Avatar bone → the avatar bone whose head its direction points at.
+_NEXT = {"Hips": "Spine", "Spine": "Chest", "Chest": "UpperChest", "UpperChest": "Neck",
+         "Neck": "Head", "Shoulder": "UpperArm", "UpperArm": "LowerArm", "LowerArm": "Hand",
+         "UpperLeg": "LowerLeg", "LowerLeg": "Foot", "Foot": "Toes"}
+
+
+def _sided(names):
+    """{avatar limb bone: target name} for both sides from a function of (side, limb)."""
+    out = {}
+    for side in "LR":
+        for limb in _LIMBS:
+            name = names(side, limb)
+            if name:
+                out[f"{limb}.{side}"] = name
+    return out
+
+
+def _lr(side, left, right):
+    return left if side == "L" else right
+
+
+TARGET_MAPS = {
+    "eigenmotion": {**{b: b for b in _SPINE}, **_sided(lambda s, n: f"{n}.{s}")},
+    "unity_quaternius": {"Hips": "Hips", "Spine": "Abdomen", "Chest": "Torso",
+                         "UpperChest": "Chest", "Neck": "Neck", "Head": "Head",
+                         **_sided(lambda s, n: f"{n}.{s}" if n != "Toes" else None)},
+    "mixamo": {"Hips": "mixamorig:Hips", "Spine": "mixamorig:Spine", "Chest": "mixamorig:Spine1",
+               "UpperChest": "mixamorig:Spine2", "Neck": "mixamorig:Neck", "Head": "mixamorig:Head",
+               **_sided(lambda s, n: "mixamorig:" + _lr(s, "Left", "Right") + {
+                   "Shoulder": "Shoulder", "UpperArm": "Arm", "LowerArm": "ForeArm", "Hand": "Hand",
+                   "UpperLeg": "UpLeg", "LowerLeg": "Leg", "Foot": "Foot", "Toes": "ToeBase"}[n])},
+    "bvh_cmu": {"Hips": "Hips", "Spine": "Spine", "Chest": "Spine1", "UpperChest": "Spine2",
+                "Neck": "Neck", "Head": "Head",
+                **_sided(lambda s, n: _lr(s, "Left", "Right") + {
+                    "Shoulder": "Shoulder", "UpperArm": "Arm", "LowerArm": "ForeArm",
+                    "Hand": "Hand", "UpperLeg": "UpLeg", "LowerLeg": "Leg", "Foot": "Foot",
+                    "Toes": "ToeBase"}[n])},
+    "rigify": {"Hips": "DEF-spine", "Spine": "DEF-spine.001", "Chest": "DEF-spine.002",
+               "UpperChest": "DEF-spine.003", "Neck": "DEF-spine.004", "Head": "DEF-spine.006",
+               **_sided(lambda s, n: {"Shoulder": "DEF-shoulder", "UpperArm": "DEF-upper_arm",
+                                      "LowerArm": "DEF-forearm", "Hand": "DEF-hand",
+                                      "UpperLeg": "DEF-thigh", "LowerLeg": "DEF-shin",
+                                      "Foot": "DEF-foot", "Toes": "DEF-toe"}[n] + f".{s}")},
+    "cesium_man": {"Hips": "Skeleton_torso_joint_1", "Chest": "Skeleton_torso_joint_2",
+                   "UpperChest": "torso_joint_3", "Neck": "Skeleton_neck_joint_1",
+                   "Head": "Skeleton_neck_joint_2",
+                   **_sided(lambda s, n: {
+                       ("L", "UpperArm"): "Skeleton_arm_joint_L__4_",
+                       ("L", "LowerArm"): "Skeleton_arm_joint_L__3_",
+                       ("L", "Hand"): "Skeleton_arm_joint_L__2_",
+                       ("R", "UpperArm"): "Skeleton_arm_joint_R",
+                       ("R", "LowerArm"): "Skeleton_arm_joint_R__2_",
+                       ("R", "Hand"): "Skeleton_arm_joint_R__3_",
+                   }.get((s, n)) or ({"UpperLeg": "leg_joint_{}_1", "LowerLeg": "leg_joint_{}_2",
+                                      "Foot": "leg_joint_{}_3", "Toes": "leg_joint_{}_5"}
+                                     .get(n, "").format(s) or None))},
+}
+# A BVH/CMU rig exported with "mixamorig:"-less names but "LeftToe" toes.
+TARGET_MAPS["bvh_lafan"] = {**TARGET_MAPS["bvh_cmu"],
+                            "Toes.L": "LeftToe", "Toes.R": "RightToe"}
+_REQUIRED = ("Hips", "UpperArm.L", "UpperArm.R", "LowerArm.L", "LowerArm.R", "UpperLeg.L",
+             "UpperLeg.R", "LowerLeg.L", "LowerLeg.R")
+
+
+@dataclass(frozen=True)
+class TargetSkeleton:
+    """A target armature's rest pose in world space.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Bone names, parents before children.
+    parents : tuple of int
+        Index of each bone's parent, -1 for roots.
+    heads : ndarray, shape (n, 3)
+        Rest joint positions (world).
+    """
+
+    names: tuple
+    parents: tuple
+    heads: np.ndarray
+
+
+def detect_target_map(bone_names):
+    """Name of the preset that maps the most avatar bones onto ``bone_names``.
+
+    Raises
+    ------
+    InputError
+        No preset maps the hips, arms and legs.
+    """
+    names = set(bone_names)
+    best, score = None, -1
+    for key, mapping in TARGET_MAPS.items():
+        found = sum(v in names for v in mapping.values())
+        if all(mapping.get(b) in names for b in _REQUIRED) and found > score:
+            best, score = key, found
+    if best is None:
+        raise InputError("the armature has no mappable bones: none of the bone maps "
+                         f"({', '.join(TARGET_MAPS)}) finds its hips, arms and legs")
+    return best
+
+
+def transfer(deltas, root, target, mapping, facing=None):
+    """World-space rotations of the target's bones, and its hips offset, per frame.
+
+    Parameters
+    ----------
+    deltas, root : ndarray
+        Avatar motion, as :class:`~.motion_library.MotionClip`.
+    target : TargetSkeleton
+    mapping : dict
+        Avatar bone → target bone name (a :data:`TARGET_MAPS` preset or a custom map).
+    facing : float, optional
+        World angle (radians, from +x towards +y) the character's front should
+        have at its rest orientation; None keeps the target's own rest facing.
+
+    Returns
+    -------
+    rotations : ndarray, shape (T, n_target_bones, 3, 3)
+        World-delta rotation of every target bone (identity where unmapped and
+        its parent is unposed).
+    hips_offset : ndarray, shape (T, 3)
+        World translation of the target's hips joint from its rest position.
+    """
+    index = {n: i for i, n in enumerate(target.names)}
+    mapped = {a: index[t] for a, t in mapping.items() if t in index}
+    missing = [b for b in _REQUIRED if b not in mapped]
+    if missing:
+        raise InputError(f"the bone map finds no target bone for {', '.join(missing)}")
+    T = deltas.shape[0]
+    heads, tails = rig.forward_kinematics(deltas, root)
+    # Turn the avatar (left = +x) to the target's facing, read off its hips.
+    left = target.heads[mapped["UpperLeg.L"]] - target.heads[mapped["UpperLeg.R"]]
+    yaw = np.arctan2(left[1], left[0])
+    c, s = np.cos(yaw), np.sin(yaw)
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    by_target = {i: a for a, i in mapped.items()}
+    rot = np.broadcast_to(np.eye(3), (T, len(target.names), 3, 3)).copy()
+    for i in range(len(target.names)):
+        p = target.parents[i]
+        parent = rot[:, p] if p >= 0 else np.broadcast_to(np.eye(3), (T, 3, 3))
+        avatar = by_target.get(i)
+        if avatar is None:
+            rot[:, i] = parent
+            continue
+        a_i = rig.bone_index(avatar)
+        nxt = _NEXT.get(avatar.split(".")[0])
+        side = "." + avatar.split(".")[1] if "." in avatar else ""
+        nxt_name = nxt + (side if nxt not in _SPINE else "") if nxt else None
+        if avatar == "Hips" or nxt_name is None or nxt_name not in mapped:
+            # No joint to aim at (hips, hands, head, a foot without toes): copy the
+            # avatar bone's change of orientation, so a flat foot stays flat.
+            rot[:, i] = turn @ deltas[:, a_i] @ turn.T
+            continue
+        rest_dir = _unit(target.heads[mapped[nxt_name]] - target.heads[i])
+        want = _unit((tails[:, a_i] - heads[:, a_i]) @ turn.T)
+        now = np.einsum("tij,j->ti", parent, rest_dir)
+        rot[:, i] = _rotation_between(now, want) @ parent
+    # Scale the root path by leg length.
+    legs = [np.linalg.norm(target.heads[mapped[f"UpperLeg.{s}"]] - target.heads[mapped[f"LowerLeg.{s}"]])
+            for s in "LR"]
+    scale = float(np.mean(legs)) / rig.bone_length("UpperLeg.L")
+    offset = (root @ turn.T) * scale
+    # Proportions differ, so put the target's feet where the avatar's are: on the floor
+    # when the avatar stands, as high as its soles when it jumps.
+    joints = _target_joints(target, rot, offset, mapped["Hips"])
+    feet = [mapped[b] for b in ("Foot.L", "Foot.R", "Toes.L", "Toes.R") if b in mapped]
+    pts, radii = rig.probe_points(deltas, heads, tails)
+    soles = (pts[:, :rig.FOOT_PROBES, 2] - radii[:rig.FOOT_PROBES]).min(axis=1)
+    lowest = joints[:, feet, 2].min(axis=1)
+    rest_lowest = target.heads[feet, 2].min()
+    offset[:, 2] += rest_lowest + soles * scale - lowest
+    if facing is not None:
+        # Turn the whole performance about the vertical through the hips.
+        front = yaw - np.pi / 2          # the target's rest front (its -y turned by `turn`)
+        c, s = np.cos(facing - front), np.sin(facing - front)
+        spin = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        rot = spin @ rot
+        offset = offset @ spin.T
+    return rot, offset
+
+
+def _target_joints(target, rot, hips_offset, hips):
+    """World joint positions (T, n, 3) of the target posed by ``rot`` and the hips offset."""
+    T = rot.shape[0]
+    out = np.empty((T, len(target.names), 3))
+    for i in range(len(target.names)):
+        p = target.parents[i]
+        if p < 0:
+            out[:, i] = target.heads[i]
+        else:
+            out[:, i] = out[:, p] + np.einsum("tij,j->ti", rot[:, p], target.heads[i] - target.heads[p])
+        if i == hips:
+            out[:, i] += hips_offset
+    return out
+
+
+BONE_MAP_FORMAT = "eigenmotion-bone-map"
+
+
+def save_bone_map(path, mapping):
+    """Write a bone map (avatar bone → target bone) as JSON."""
+    import json
+    import pathlib
+
+    mapping = _checked_map(mapping, str(path))
+    path = pathlib.Path(path)
+    if not path.parent.is_dir():
+        raise InputError(f"cannot write {str(path)!r}: folder {str(path.parent)!r} does not exist")
+    path.write_text(json.dumps({"format": BONE_MAP_FORMAT, "version": 1, "map": mapping},
+                               indent=1, sort_keys=True))
+    return path
+
+
+def load_bone_map(path):
+    """Read a bone map written by :func:`save_bone_map`; clear errors for bad files."""
+    import json
+    import pathlib
+
+    path = pathlib.Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such bone map file") from None
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a JSON bone map ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != BONE_MAP_FORMAT:
+        raise InputError(f"{path}: not an Eigenmotion bone map (format {doc.get('format')!r})"
+                         if isinstance(doc, dict) else f"{path}: not an Eigenmotion bone map")
+    return _checked_map(doc.get("map"), str(path))
+
+
+def _checked_map(mapping, where):
+    if not isinstance(mapping, dict) or not mapping:
+        raise InputError(f"{where}: a bone map must map avatar bones to target bone names")
+    unknown = sorted(k for k in mapping if k not in rig.BONE_NAMES)
+    if unknown:
+        raise InputError(f"{where}: unknown avatar bones {', '.join(unknown)}; the avatar has "
+                         f"{', '.join(rig.BONE_NAMES)}")
+    bad = sorted(k for k, v in mapping.items() if not isinstance(v, str) or not v)
+    if bad:
+        raise InputError(f"{where}: empty target bone for {', '.join(bad)}")
+    return {k: mapping[k] for k in rig.BONE_NAMES if k in mapping}
