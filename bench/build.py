@@ -23,13 +23,14 @@ def _setup(resolution):
     import mathutils
 
     from eigenmotion.addon.services import avatar as ab
+    from eigenmotion.addon.services.action_api import assign_action
     from eigenmotion.addon.services.database_build import ASSET_BLEND
     from eigenmotion.core.render.camera import PinholeCamera, ring_poses
 
     bpy.ops.wm.open_mainfile(filepath=str(ASSET_BLEND))
     scene = bpy.context.scene
     arm, body = bpy.data.objects[ab.ARMATURE_NAME], bpy.data.objects[ab.BODY_NAME]
-    ab.assign_action(arm, bpy.data.actions[ab.ACTION_PREFIX + "walk"])
+    assign_action(arm, bpy.data.actions[ab.ACTION_PREFIX + "walk"])
     objs, models = [], []
     for i, view in enumerate(ring_poses((0.0, -0.6, 0.9), 5.5, 12, (0.0, 30.0))):
         data = bpy.data.cameras.new(f"bench{i}")

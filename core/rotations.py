@@ -1,8 +1,13 @@
-"""Small rotation helpers (3×3 matrices, quaternions as w, x, y, z), vectorised over frames."""
+"""Rotation math, in one place (3×3 matrices, quaternions as w, x, y, z), vectorised over frames.
+
+Everything that turns, composes or converts rotations — the library's poses,
+BVH retargeting, keying onto a rig, time warping — uses these helpers.
+"""
 
 import numpy as np
 
-__all__ = ["axis_rotation", "matrix_to_quaternion", "quaternion_to_matrix"]
+__all__ = ["axis_rotation", "yaw_rotation", "matrix_to_quaternion", "quaternion_to_matrix",
+           "continuous_sign", "local_quaternions", "unit", "rotation_between"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -20,7 +25,15 @@ def axis_rotation(axis, degrees):
     ndarray of float64, shape (3, 3) or (T, 3, 3)
         Right-handed: a positive angle turns the next axis towards the one after.
     """
-    a = np.radians(np.asarray(degrees, dtype=np.float64))
+    return _rotation(axis, np.radians(np.asarray(degrees, dtype=np.float64)))
+
+
+def yaw_rotation(radians):
+    """Rotation about the vertical (z) axis by ``radians``, shape (3, 3) or (T, 3, 3)."""
+    return _rotation("z", np.asarray(radians, dtype=np.float64))
+
+
+def _rotation(axis, a):
     c, s = np.cos(a), np.sin(a)
     i = _AXES[axis]
     j, k = (i + 1) % 3, (i + 2) % 3
@@ -65,3 +78,55 @@ def quaternion_to_matrix(q):
         np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
         np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
     ], -2)
+
+
+def continuous_sign(q):
+    """Flip quaternions (T, ..., 4) in place so that each is on the side of the one before.
+
+    ``q`` and ``-q`` are the same rotation; keys that jump between the two make
+    Blender interpolate the long way round. Returns ``q``.
+    """
+    for t in range(1, q.shape[0]):
+        flip = np.einsum("...i,...i->...", q[t], q[t - 1]) < 0
+        q[t][flip] *= -1
+    return q
+
+
+def local_quaternions(world, parent, rest):
+    """Pose-bone quaternions (T, 4) of one bone, continuous in sign.
+
+    For a bone with rest orientation R (armature space), world rotation W and
+    parent world rotation P (None for a root): L = Rᵀ · Pᵀ · W · R.
+
+    Parameters
+    ----------
+    world, parent : ndarray of float, shape (T, 3, 3)
+    rest : ndarray of float, shape (3, 3)
+        Orthonormal.
+    """
+    rel = world if parent is None else np.swapaxes(parent, 1, 2) @ world
+    return continuous_sign(matrix_to_quaternion(rest.T @ rel @ rest))
+
+
+def unit(v):
+    """Vectors (..., 3) scaled to unit length (zero vectors stay zero)."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 1e-12, n, 1.0)
+
+
+def rotation_between(a, b):
+    """Minimal rotations (T, 3, 3) taking unit vectors a (T, 3) onto b (T, 3)."""
+    v = np.cross(a, b)
+    c = np.einsum("ti,ti->t", a, b)
+    vx = np.zeros(a.shape[:1] + (3, 3))
+    vx[:, 0, 1], vx[:, 0, 2], vx[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    vx[:, 1, 0], vx[:, 2, 0], vx[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(c > -1 + 1e-9, 1.0 / (1.0 + c), 0.0)
+    out = np.eye(3) + vx + vx @ vx * k[:, None, None]
+    opposite = c <= -1 + 1e-9
+    if opposite.any():  # half turn about any axis perpendicular to a
+        axis = unit(np.cross(a[opposite], np.where(np.abs(a[opposite, :1]) < 0.9,
+                                                     [[1.0, 0, 0]], [[0, 1.0, 0]])))
+        out[opposite] = 2 * axis[:, :, None] * axis[:, None, :] - np.eye(3)
+    return out

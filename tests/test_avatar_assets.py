@@ -29,6 +29,7 @@ def played(registered):
     """Every library action played once: bone, vertex and template data per motion."""
     bpy = registered
     ab, arm, body = open_asset(bpy)
+    from eigenmotion.addon.services import action_api
     groups = {g.index: g.name for g in body.vertex_groups}
     n = len(body.data.vertices)
     owner = np.full(n, "", dtype=object)
@@ -44,7 +45,7 @@ def played(registered):
     scene = bpy.context.scene
     for motion_id in MOTION_IDS:
         action = bpy.data.actions[ab.ACTION_PREFIX + motion_id]
-        ab.assign_action(arm, action)
+        action_api.assign_action(arm, action)
         rec = {"heads": [], "tails": [], "rots": [], "minz": [], "feet": {"L": [], "R": []},
                "disp": [], "quats": [], "meta": dict(action["eigenmotion"])}
         first = None
@@ -222,6 +223,8 @@ def test_motions_are_distinguishable(played):
 
 def test_rebuild_is_identical(blend):
     """`make assets` is deterministic: a fresh build equals the committed file."""
+    from eigenmotion.addon.services import action_api
+
     def fingerprint(ab, arm, body):
         verts, tris = ab.mesh_arrays(body.data)
         weights = sorted((v.index, g.group, round(g.weight, 6)) for v in body.data.vertices
@@ -230,7 +233,7 @@ def test_rebuild_is_identical(blend):
         curves = {}
         for motion_id in MOTION_IDS:
             action = blend.data.actions[ab.ACTION_PREFIX + motion_id]
-            ab.assign_action(arm, action)
+            action_api.assign_action(arm, action)
             samples = []
             for f in (1, int(action.frame_end) // 2, int(action.frame_end)):
                 blend.context.scene.frame_set(f)

@@ -63,6 +63,7 @@ def test_silhouettes_match_blender_render(blend, tmp_path):
     import cv2
 
     from eigenmotion.addon.services import avatar as ab
+    from eigenmotion.addon.services.action_api import assign_action
 
     bpy = blend
     bpy.ops.wm.open_mainfile(filepath=str(ASSET))
@@ -83,7 +84,7 @@ def test_silhouettes_match_blender_render(blend, tmp_path):
     fast = ClosedMeshRasteriser(tris)
     ious = []
     for motion, frame in (("fall", 30), ("pick_up", 30), ("wave_both_hands", 40), ("walk", 10)):
-        ab.assign_action(arm, bpy.data.actions[ab.ACTION_PREFIX + motion])
+        assign_action(arm, bpy.data.actions[ab.ACTION_PREFIX + motion])
         scene.frame_set(frame)
         verts = ab.evaluated_vertices(body)
         for view in ring_poses((0, 0, 0.8), 4.5, 4, (0, 35))[::3]:

@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from eigenmotion.addon.services import avatar
+from eigenmotion.addon.services.action_api import assign_action
 from eigenmotion.addon.services.database_build import ASSET_BLEND
 from eigenmotion.core.render.camera import PinholeCamera, look_at
 from eigenmotion.core.render.raster import ClosedMeshRasteriser
@@ -33,7 +34,7 @@ def render_avatar_footage(motion, path, azimuth=22.5, elevation=15.0, variant="h
     if variant != "average":
         body.data.shape_keys.key_blocks[variant].value = 1.0
     action = bpy.data.actions[avatar.ACTION_PREFIX + motion]
-    avatar.assign_action(arm, action)
+    assign_action(arm, action)
     _, tris = avatar.mesh_arrays(body.data)
     fast = ClosedMeshRasteriser(tris)
     a, e = np.radians(azimuth), np.radians(elevation)

@@ -15,6 +15,7 @@ from ...core.avatar import rig
 from ...core.avatar.motion_library import MOTION_IDS, MotionClip, MotionSpec, build_clip
 from ...core.transfer.timeline import library_clip
 from . import avatar
+from .action_api import assign_action
 
 __all__ = ["sample_action", "clip_resolver"]
 
@@ -27,7 +28,7 @@ def sample_action(action):
     scene.collection.children.link(coll)
     arm = avatar.build_armature(coll)
     try:
-        avatar.assign_action(arm, action)
+        assign_action(arm, action)
         first, last = (int(round(v)) for v in action.frame_range)
         rest = np.array([np.array(arm.data.bones[n].matrix_local)[:3, :3] for n in rig.BONE_NAMES])
         hips_rest = np.array(arm.data.bones["Hips"].head_local)
@@ -70,6 +71,3 @@ def clip_resolver(entries):
             cache[name] = sample_action(action)
         return cache[name]
     return clip_for
-
-
-CLASSES = ()

@@ -11,7 +11,8 @@ import numpy as np
 
 from ...core.avatar import body, rig
 from ...core.avatar.motion_library import ACTION_PREFIX, MOTION_IDS, build_clip
-from ...core.rotations import matrix_to_quaternion
+from ...core.rotations import local_quaternions
+from .action_api import assign_action, new_fcurve_maker, set_keys
 
 ARMATURE_NAME = "EM_Avatar"
 BODY_NAME = "EM_AvatarBody"
@@ -103,59 +104,13 @@ def build_body(coll, arm):
     return obj
 
 
-def _fcurve_maker(action, obj):
-    """(slot, new_fcurve(path, index, group)) for ``obj`` in ``action``.
-
-    Blender 4.4+ keeps F-curves in a channelbag per slot of a layered action
-    (5.0 removed ``Action.fcurves``); 4.2 has them on the action itself.
-    """
-    if hasattr(action, "slots"):
-        from bpy_extras import anim_utils
-
-        slot = action.slots.new(id_type="OBJECT", name=obj.name)
-        if hasattr(anim_utils, "action_ensure_channelbag_for_slot"):   # 5.0
-            bag = anim_utils.action_ensure_channelbag_for_slot(action, slot)
-        else:                                                          # 4.4, 4.5
-            layer = action.layers[0] if action.layers else action.layers.new("Layer")
-            strip = layer.strips[0] if layer.strips else layer.strips.new(type="KEYFRAME")
-            bag = strip.channelbag(slot, ensure=True)
-
-        def new_fcurve(path, index, group):
-            try:
-                return bag.fcurves.new(path, index=index, group_name=group)
-            except TypeError:  # 4.4/4.5 take no group here: attach it afterwards
-                fc = bag.fcurves.new(path, index=index)
-                fc.group = bag.groups.get(group) or bag.groups.new(group)
-                return fc
-        return slot, new_fcurve
-    return None, lambda path, index, group: action.fcurves.new(path, index=index, action_group=group)
-
-
-def _set_keys(new_fcurve, path, index, group, frames, values):
-    fc = new_fcurve(path, index, group)
-    fc.keyframe_points.add(len(frames))
-    fc.keyframe_points.foreach_set("co", np.column_stack([frames, values]).ravel())
-    # Every frame is keyed: linear keeps the in-betweens on the authored path.
-    fc.keyframe_points.foreach_set("interpolation", [1] * len(frames))
-    fc.update()
-
-
 def local_rotations(arm, deltas):
-    """Pose-bone quaternions (T, n_bones, 4) from world deltas, continuous in sign.
-
-    For a bone with rest orientation R and parent delta Dp: L = Rᵀ · Dp⁻¹ · D · R.
-    """
+    """Pose-bone quaternions (T, n_bones, 4) from world deltas, continuous in sign."""
     rest = np.array([np.array(arm.data.bones[n].matrix_local)[:3, :3] for n in rig.BONE_NAMES])
     quats = np.empty(deltas.shape[:2] + (4,))
     for i, bone in enumerate(rig.BONES):
-        rel = deltas[:, i] if bone.parent is None else \
-            np.swapaxes(deltas[:, rig.bone_index(bone.parent)], 1, 2) @ deltas[:, i]
-        local = rest[i].T @ rel @ rest[i]
-        q = matrix_to_quaternion(local)
-        for t in range(1, q.shape[0]):
-            if np.dot(q[t], q[t - 1]) < 0:
-                q[t] = -q[t]
-        quats[:, i] = q
+        parent = None if bone.parent is None else deltas[:, rig.bone_index(bone.parent)]
+        quats[:, i] = local_quaternions(deltas[:, i], parent, rest[i])
     return quats
 
 
@@ -178,28 +133,20 @@ def key_clip(arm, name, deltas, root, fps, meta):
     action.use_fake_user = True
     n = int(deltas.shape[0])
     action["eigenmotion"] = {**meta, "fps": float(fps), "frame_start": 1, "frame_end": n}
-    slot, new_fcurve = _fcurve_maker(action, arm)
+    slot, new_fcurve = new_fcurve_maker(action, arm)
     frames = np.arange(1, n + 1, dtype=np.float64)
     quats = local_rotations(arm, deltas)
     for i, bone in enumerate(rig.BONE_NAMES):
         for c in range(4):
-            _set_keys(new_fcurve, f'pose.bones["{bone}"].rotation_quaternion', c, bone, frames,
+            set_keys(new_fcurve, f'pose.bones["{bone}"].rotation_quaternion', c, bone, frames,
                       quats[:, i, c])
     hips_rest = np.array(arm.data.bones["Hips"].matrix_local)[:3, :3]
     loc = root @ hips_rest  # armature-space offset → Hips' rest frame
     for c in range(3):
-        _set_keys(new_fcurve, 'pose.bones["Hips"].location', c, "Hips", frames, loc[:, c])
+        set_keys(new_fcurve, 'pose.bones["Hips"].location', c, "Hips", frames, loc[:, c])
     action.use_frame_range = True
     action.frame_start, action.frame_end = 1, n
     return action, slot
-
-
-def assign_action(arm, action, slot=None):
-    """Play ``action`` on ``arm`` (choosing its slot on Blender 4.4+)."""
-    arm.animation_data_create()
-    arm.animation_data.action = action
-    if hasattr(arm.animation_data, "action_slot"):
-        arm.animation_data.action_slot = slot or action.slots[0]
 
 
 def evaluated_vertices(obj, depsgraph=None):
@@ -285,6 +232,3 @@ def open_bundled_avatar(path):
     except RuntimeError:
         bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
         build_avatar()
-
-
-CLASSES = ()

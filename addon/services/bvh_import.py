@@ -134,6 +134,3 @@ def load_clips(specs, window=0, stride=0):
             else:
                 clips.append(BvhClip(label, label, deltas, root, 30.0, source))
     return clips
-
-
-CLASSES = ()

@@ -29,6 +29,7 @@ from ...core.method.build import BuildOptions, ClipDatabaseBuilder
 from ...core.render.camera import fit_distance, project_many
 from ...core.render.raster import ClosedMeshRasteriser, rasterise_views
 from . import avatar, bvh_import, ring
+from .action_api import assign_action
 
 __all__ = ["ASSET_BLEND", "BuildOptions", "BuildReport", "iter_build", "build"]
 
@@ -201,7 +202,7 @@ def _kept_pose(arm, meshes):
             if arm.animation_data:
                 arm.animation_data.action = None
         else:
-            avatar.assign_action(arm, action, slot)
+            assign_action(arm, action, slot)
         for obj, values in keys:
             for kb, value in zip(obj.data.shape_keys.key_blocks, values):
                 kb.value = value
@@ -255,7 +256,7 @@ def _fit_ring(options, arm, meshes, clips):
     size = (options.resolution, options.resolution)
     sample = []
     for _, action in clips:
-        avatar.assign_action(arm, action)
+        assign_action(arm, action)
         for f in _frames(action)[::6]:
             scene.frame_set(f)
             sample.extend(avatar.evaluated_vertices(o)[::7] for o in meshes)
@@ -269,7 +270,7 @@ def _fit_ring(options, arm, meshes, clips):
 def _film(arm, meshes, rasterisers, cameras, action, size):
     """Silhouettes (T, n_cameras, H, W) uint8 of ``action`` played on ``arm``."""
     scene = bpy.context.scene
-    avatar.assign_action(arm, action)
+    assign_action(arm, action)
     frames = _frames(action)
     clip = np.empty((len(frames), len(cameras), *size), dtype=np.uint8)
     for i, f in enumerate(frames):

@@ -9,9 +9,9 @@ import bpy
 import numpy as np
 
 from ...core.errors import InputError
-from ...core.rotations import matrix_to_quaternion
+from ...core.rotations import local_quaternions
 from ...core.transfer.avatar_to_character import TARGET_MAPS, TargetSkeleton, detect_target_map, transfer
-from .avatar import _fcurve_maker, _set_keys, assign_action
+from .action_api import assign_action, new_fcurve_maker, set_keys
 
 CAPTURE_ACTION = "EM_capture"
 
@@ -59,7 +59,7 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
     if old is not None:
         bpy.data.actions.remove(old)
     action = bpy.data.actions.new(action_name)
-    slot, new_fcurve = _fcurve_maker(action, arm)
+    slot, new_fcurve = new_fcurve_maker(action, arm)
     frames = np.arange(frame_start, frame_start + deltas.shape[0], dtype=np.float64)
     keyed = set(mapping.values())
     # What each bone will actually do: its own rotation if keyed, else its parent's
@@ -75,20 +75,16 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
         if bone.name not in keyed:
             continue
         p = skeleton.parents[i]
-        rel = rot_a[:, i] if p < 0 else np.swapaxes(actual[:, p], 1, 2) @ rot_a[:, i]
-        local = matrix_to_quaternion(rest[i].T @ rel @ rest[i])
-        for t in range(1, local.shape[0]):
-            if np.dot(local[t], local[t - 1]) < 0:
-                local[t] = -local[t]
+        local = local_quaternions(rot_a[:, i], actual[:, p] if p >= 0 else None, rest[i])
         arm.pose.bones[bone.name].rotation_mode = "QUATERNION"
         path = f'pose.bones["{bone.name}"].rotation_quaternion'
         for c in range(4):
-            _set_keys(new_fcurve, path, c, bone.name, frames, local[:, c])
+            set_keys(new_fcurve, path, c, bone.name, frames, local[:, c])
     hips = mapping["Hips"]
     offset_a = hips_w @ q / scale          # world offset → armature axes and units
     loc = offset_a @ rest[skeleton.names.index(hips)]
     for c in range(3):
-        _set_keys(new_fcurve, f'pose.bones["{hips}"].location', c, hips, frames, loc[:, c])
+        set_keys(new_fcurve, f'pose.bones["{hips}"].location', c, hips, frames, loc[:, c])
     action.use_fake_user = True
     assign_action(arm, action, slot)
     return action, key
@@ -105,6 +101,3 @@ def facing_for_camera(arm, camera, azimuth_deg):
     to_cam = np.array(camera.matrix_world.translation) - centre
     # The camera's bearing is the front's bearing plus the azimuth.
     return float(np.arctan2(to_cam[1], to_cam[0]) - np.radians(azimuth_deg))
-
-
-CLASSES = ()

@@ -60,6 +60,3 @@ def ring_cameras(resolution=None):
         models.append(PinholeCamera(np.array(obj.matrix_world), d.lens, d.sensor_width,
                                     d.sensor_height, d.sensor_fit, res, (d.shift_x, d.shift_y)))
     return objs, models
-
-
-CLASSES = ()

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..avatar import rig
 from ..errors import InputError
-from .bvh_to_avatar import _rotation_between, _unit
+from ..rotations import rotation_between, unit, yaw_rotation
 
 __all__ = ["TARGET_MAPS", "TargetSkeleton", "detect_target_map", "transfer", "save_bone_map",
            "load_bone_map"]
@@ -158,8 +158,7 @@ def transfer(deltas, root, target, mapping, facing=None):
     # Turn the avatar (left = +x) to the target's facing, read off its hips.
     left = target.heads[mapped["UpperLeg.L"]] - target.heads[mapped["UpperLeg.R"]]
     yaw = np.arctan2(left[1], left[0])
-    c, s = np.cos(yaw), np.sin(yaw)
-    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    turn = yaw_rotation(yaw)
     by_target = {i: a for a, i in mapped.items()}
     rot = np.broadcast_to(np.eye(3), (T, len(target.names), 3, 3)).copy()
     for i in range(len(target.names)):
@@ -178,10 +177,10 @@ def transfer(deltas, root, target, mapping, facing=None):
             # avatar bone's change of orientation, so a flat foot stays flat.
             rot[:, i] = turn @ deltas[:, a_i] @ turn.T
             continue
-        rest_dir = _unit(target.heads[mapped[nxt_name]] - target.heads[i])
-        want = _unit((tails[:, a_i] - heads[:, a_i]) @ turn.T)
+        rest_dir = unit(target.heads[mapped[nxt_name]] - target.heads[i])
+        want = unit((tails[:, a_i] - heads[:, a_i]) @ turn.T)
         now = np.einsum("tij,j->ti", parent, rest_dir)
-        rot[:, i] = _rotation_between(now, want) @ parent
+        rot[:, i] = rotation_between(now, want) @ parent
     # Scale the root path by leg length.
     legs = [np.linalg.norm(target.heads[mapped[f"UpperLeg.{s}"]] - target.heads[mapped[f"LowerLeg.{s}"]])
             for s in "LR"]
@@ -199,8 +198,7 @@ def transfer(deltas, root, target, mapping, facing=None):
     if facing is not None:
         # Turn the whole performance about the vertical through the hips.
         front = yaw - np.pi / 2          # the target's rest front (its -y turned by `turn`)
-        c, s = np.cos(facing - front), np.sin(facing - front)
-        spin = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        spin = yaw_rotation(facing - front)
         rot = spin @ rot
         offset = offset @ spin.T
     return rot, offset

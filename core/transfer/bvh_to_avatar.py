@@ -15,6 +15,7 @@ import numpy as np
 
 from ..avatar import rig
 from ..errors import InputError
+from ..rotations import rotation_between, unit, yaw_rotation
 
 __all__ = ["BONE_MAPS", "detect_bone_map", "retarget_positions", "required_joints"]
 
@@ -96,29 +97,6 @@ def detect_bone_map(joint_names):
     return key
 
 
-def _unit(v):
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(n > 1e-12, n, 1.0)
-
-
-def _rotation_between(a, b):
-    """Minimal rotations (T, 3, 3) taking unit vectors a (T, 3) onto b (T, 3)."""
-    v = np.cross(a, b)
-    c = np.einsum("ti,ti->t", a, b)
-    vx = np.zeros(a.shape[:1] + (3, 3))
-    vx[:, 0, 1], vx[:, 0, 2], vx[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
-    vx[:, 1, 0], vx[:, 2, 0], vx[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.where(c > -1 + 1e-9, 1.0 / (1.0 + c), 0.0)
-    out = np.eye(3) + vx + vx @ vx * k[:, None, None]
-    opposite = c <= -1 + 1e-9
-    if opposite.any():  # half turn about any axis perpendicular to a
-        axis = _unit(np.cross(a[opposite], np.where(np.abs(a[opposite, :1]) < 0.9,
-                                                     [[1.0, 0, 0]], [[0, 1.0, 0]])))
-        out[opposite] = 2 * axis[:, :, None] * axis[:, None, :] - np.eye(3)
-    return out
-
-
 def retarget_positions(joints, bone_map, fps, out_fps=30.0):
     """Avatar bone rotations and root path from source joint positions.
 
@@ -156,18 +134,17 @@ def retarget_positions(joints, bone_map, fps, out_fps=30.0):
     # Face -y at the first frame: yaw the whole motion about z.
     left = lm["hip_l"] - lm["hip_r"]
     yaw = np.arctan2(left[0, 1], left[0, 0])
-    c, s = np.cos(-yaw), np.sin(-yaw)
-    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    turn = yaw_rotation(-yaw)
     lm = {k: p @ turn.T for k, p in lm.items()}
 
     heads, tails = rig.rest_arrays()
-    rest_dir = _unit(tails - heads)
+    rest_dir = unit(tails - heads)
     T = t_out.size
     deltas = np.empty((T, len(rig.BONES), 3, 3))
     # Hips frame: x from the right hip to the left one, z up the spine.
-    up = _unit(lm["neck"] - lm["pelvis"])
-    x_axis = _unit(lm["hip_l"] - lm["hip_r"])
-    x_axis = _unit(x_axis - np.einsum("ti,ti->t", x_axis, up)[:, None] * up)
+    up = unit(lm["neck"] - lm["pelvis"])
+    x_axis = unit(lm["hip_l"] - lm["hip_r"])
+    x_axis = unit(x_axis - np.einsum("ti,ti->t", x_axis, up)[:, None] * up)
     deltas[:, 0] = np.stack([x_axis, np.cross(up, x_axis), up], axis=2)
     for i, bone in enumerate(rig.BONES[1:], start=1):
         parent = deltas[:, rig.bone_index(bone.parent)]
@@ -175,9 +152,9 @@ def retarget_positions(joints, bone_map, fps, out_fps=30.0):
         if target is None:
             deltas[:, i] = parent
             continue
-        want = _unit(lm[target[1]] - lm[target[0]])
+        want = unit(lm[target[1]] - lm[target[0]])
         now = np.einsum("tij,j->ti", parent, rest_dir[i])
-        deltas[:, i] = _rotation_between(now, want) @ parent
+        deltas[:, i] = rotation_between(now, want) @ parent
 
     # Scale by leg length; the hips' head sits 2 cm above the hip joints' midpoint.
     src_leg = np.mean([np.linalg.norm(lm[f"hip_{x}"][0] - lm[f"knee_{x}"][0]) +

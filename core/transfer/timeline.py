@@ -11,7 +11,7 @@ import numpy as np
 from ..avatar import rig
 from ..avatar.motion_library import MOTION_IDS, build_clip
 from ..errors import InputError
-from ..rotations import matrix_to_quaternion, quaternion_to_matrix
+from ..rotations import continuous_sign, matrix_to_quaternion, quaternion_to_matrix
 
 __all__ = ["warp_clip", "library_clip", "bake_segments"]
 
@@ -28,10 +28,7 @@ def warp_clip(deltas, root, n_out):
     lo = np.floor(pos).astype(int)
     hi = np.minimum(lo + 1, T - 1)
     f = (pos - lo)[:, None, None]
-    q = matrix_to_quaternion(deltas)
-    for t in range(1, T):
-        flip = np.einsum("bi,bi->b", q[t], q[t - 1]) < 0
-        q[t, flip] *= -1
+    q = continuous_sign(matrix_to_quaternion(deltas))
     qi = q[lo] * (1 - f) + q[hi] * f
     qi /= np.linalg.norm(qi, axis=-1, keepdims=True)
     ri = root[lo] * (1 - f[:, :, 0]) + root[hi] * f[:, :, 0]
