@@ -16,6 +16,7 @@ import sys
 import time
 
 from .core.errors import EigenmotionError, InputError
+from .core.params import VARIANTS, IndexParams, RingParams, TemplateParams
 
 __all__ = ["main", "build_parser"]
 
@@ -53,7 +54,7 @@ def _names(text):
 
 def build_options(args):
     """:class:`BuildOptions` from parsed ``build`` arguments (shared with the operator's test)."""
-    from .addon.services.database_build import BuildOptions
+    from .core.method.build import BuildOptions
 
     template = {"size": args.size, "step": args.step, "phases": args.phases,
                 "filter": None if args.filter == "none" else args.filter}
@@ -252,8 +253,8 @@ def build_parser():
     b.add_argument("--open", default="", help="open this .blend first (./eigenmotion only; "
                    "inside Blender the open file is used)")
     b.add_argument("--avatar", default="", help="armature object to film; empty: the bundled avatar")
-    b.add_argument("--variants", type=_names, default=("average",),
-                   help="comma-separated body variants (shape keys): average, slim, heavy")
+    b.add_argument("--variants", type=_names, default=VARIANTS[:1],
+                   help=f"comma-separated body variants (shape keys): {', '.join(VARIANTS)}")
     b.add_argument("--actions", type=_names, default=(),
                    help="comma-separated action names or library motion ids; empty: the whole library")
     b.add_argument("--no-library", action="store_true",
@@ -263,21 +264,28 @@ def build_parser():
     b.add_argument("--bvh-window", type=int, default=0,
                    help="cut BVH takes into windows of this many frames at 30 fps (0: whole take)")
     b.add_argument("--bvh-stride", type=int, default=0, help="frames between BVH windows (0: window)")
-    b.add_argument("--azimuths", type=int, default=12, help="ring cameras per elevation")
-    b.add_argument("--elevations", type=_floats, default=(0.0, 30.0),
+    ring, template, index = RingParams(), TemplateParams(), IndexParams()
+    b.add_argument("--azimuths", type=int, default=ring.n_azimuths,
+                   help="ring cameras per elevation")
+    b.add_argument("--elevations", type=_floats, default=ring.elevations,
                    help="comma-separated camera elevations in degrees (positive looks down)")
-    b.add_argument("--distance", type=float, default=0.0, help="ring radius in metres; 0 fits the motions")
-    b.add_argument("--lens", type=float, default=35.0, help="focal length in mm (36 mm sensor)")
-    b.add_argument("--resolution", type=int, default=160, help="silhouette size in pixels (square)")
-    b.add_argument("--size", type=int, default=48, help="template size")
-    b.add_argument("--step", type=int, default=2, help="frame step of the difference images")
-    b.add_argument("--phases", type=int, default=2,
+    b.add_argument("--distance", type=float, default=ring.distance,
+                   help="ring radius in metres; 0 fits the motions")
+    b.add_argument("--lens", type=float, default=ring.lens, help="focal length in mm (36 mm sensor)")
+    b.add_argument("--resolution", type=int, default=ring.resolution,
+                   help="silhouette size in pixels (square)")
+    b.add_argument("--size", type=int, default=template.size, help="template size")
+    b.add_argument("--step", type=int, default=template.step,
+                   help="frame step of the difference images")
+    b.add_argument("--phases", type=int, default=template.phases,
                    help="parts of a clip overlaid separately, side by side (1 = one overlay)")
-    b.add_argument("--filter", choices=("none", "log", "sobel"), default="none", help="template filter")
-    b.add_argument("--components", type=float, default=0.95,
+    b.add_argument("--filter", choices=("none", "log", "sobel"), default=template.filter or "none",
+                   help="template filter")
+    b.add_argument("--components", type=float, default=index.n_components,
                    help="eigenspace: explained-variance fraction (< 1) or component count (>= 1)")
-    b.add_argument("--digits", type=int, default=8, help="B-tree key digits")
-    b.add_argument("--sections", type=int, default=8, help="sections per key digit")
+    b.add_argument("--digits", type=int, default=index.n_digits, help="B-tree key digits")
+    b.add_argument("--sections", type=int, default=index.n_sections,
+                   help="sections per key digit")
     b.add_argument("--threshold", type=_threshold, default="views",
                    help="acceptance distance stored in the database: 'views' calibrates one per "
                         "motion on the ring (nearest other view of the same motion, 95 %% "

@@ -118,10 +118,10 @@ def test_operator_and_cli_build_identical_databases(blend, tmp_path):
     assert len([o for o in ring.objects if o.type == "CAMERA"]) == 8
     s = bpy.context.scene.eigenmotion
     s.database_path = str(tmp_path / "op.sqlite")
-    s.actions, s.ring_azimuths, s.ring_elevations, s.silhouette_resolution = \
+    s.build.actions, s.build.azimuths, s.build.elevations, s.build.resolution = \
         "walk,fall,cover_head", 4, "0, 30", 96
     assert bpy.ops.eigenmotion.build_database() == {"FINISHED"}
-    assert s.build_status.startswith("24 entries, 3 motions, 8 views")
+    assert s.build.status.startswith("24 entries, 3 motions, 8 views")
     with MotionDatabase.load(tmp_path / "cli.sqlite") as a, MotionDatabase.load(tmp_path / "op.sqlite") as b:
         assert a.entries == b.entries and len(a) == 24
         assert a.template.get_params() == b.template.get_params() and a.template.phases == 2
@@ -249,7 +249,7 @@ def test_empty_database_field_uses_the_default_database(blend, tmp_path):
 
     s = bpy.context.scene.eigenmotion
     s.database_path = ""
-    s.actions, s.ring_azimuths, s.ring_elevations, s.silhouette_resolution = "walk,fall", 4, "0", 64
+    s.build.actions, s.build.azimuths, s.build.elevations, s.build.resolution = "walk,fall", 4, "0", 64
     default = preferences.default_database()
     # Not enabled through the add-on manager: no preferences, Blender's user data folder.
     assert preferences.get() is None and preferences.tab_name() == "Eigenmotion"

@@ -97,16 +97,17 @@ def test_cli_and_operator_add_the_same_entries(blend, capture_db, jump_footage, 
                      "--view-azimuth", "22.5", "--view-elevation", "15", str(teach),
                      "--quiet"]) == 0
     s = bpy.context.scene.eigenmotion
-    s.database_path, s.teach_footage, s.teach_motion = str(by_op), str(teach), "jump"
-    s.teach_start, s.teach_end, s.teach_azimuth, s.teach_elevation = a, b, 22.5, 15.0
+    t = s.teach
+    s.database_path, t.footage, t.motion = str(by_op), str(teach), "jump"
+    t.start, t.end, t.azimuth, t.elevation = a, b, 22.5, 15.0
     assert bpy.ops.eigenmotion.add_footage_entries() == {"FINISHED"}
     x, y = MotionDatabase.load(by_cli), MotionDatabase.load(by_op)
     assert x.entries == y.entries
     np.testing.assert_array_equal(x.coordinates(), y.coordinates())
-    assert [t.take for t in s.footage_takes] == [0] and s.footage_takes[0].motion == "jump"
-    assert s.teach_status.endswith("from footage in 1 takes)")
+    assert [k.take for k in t.takes] == [0] and t.takes[0].motion == "jump"
+    assert t.status.endswith("from footage in 1 takes)")
     assert bpy.ops.eigenmotion.remove_footage_take(take=0) == {"FINISHED"}
-    assert len(s.footage_takes) == 0 and len(MotionDatabase.load(by_op)) == len(
+    assert len(t.takes) == 0 and len(MotionDatabase.load(by_op)) == len(
         MotionDatabase.load(capture_db))
     assert cli.main(["entries", "--db", str(by_cli)]) == 0
 

@@ -151,13 +151,14 @@ def test_capture_operator_stores_segments_and_rekeys_overrides(blend, capture_db
     video = tmp_path / "walk.avi"
     render_footage("walk", video, azimuth=75.0)
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
-    s = bpy.context.scene.eigenmotion
+    settings = bpy.context.scene.eigenmotion
+    s = settings.capture
     with pytest.raises(RuntimeError, match="Choose the footage"):
         bpy.ops.eigenmotion.capture_footage()
-    s.footage_path, s.database_path, s.target = str(video), str(db), arm
+    s.footage_path, settings.database_path, s.target = str(video), str(db), arm
     s.plate_path = str(video.with_suffix(".plate.png"))
     assert bpy.ops.eigenmotion.capture_footage() == {"FINISHED"}
-    assert len(s.segments) >= 1 and "keyed onto" in s.capture_status
+    assert len(s.segments) >= 1 and "keyed onto" in s.status
     # The list shows each segment's distance against its nearest motion's own threshold.
     from eigenmotion.core import MotionDatabase
 
@@ -249,14 +250,15 @@ def test_bone_map_presets_round_trip_and_drive_keying(blend, tmp_path):
     bpy = blend
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
     s = bpy.context.scene.eigenmotion
-    s.target = arm
+    s.capture.target = arm
+    m = s.bone_map
     assert bpy.ops.eigenmotion.fill_bone_map() == {"FINISHED"}
-    assert {p.avatar: p.target for p in s.bone_map} == TARGET_MAPS["unity_quaternius"]
-    s.bone_map_path = str(tmp_path / "quaternius.json")
+    assert {p.avatar: p.target for p in m.pairs} == TARGET_MAPS["unity_quaternius"]
+    m.path = str(tmp_path / "quaternius.json")
     assert bpy.ops.eigenmotion.save_bone_map() == {"FINISHED"}
-    assert load_bone_map(s.bone_map_path) == TARGET_MAPS["unity_quaternius"]
-    s.bone_map.clear()
-    assert bpy.ops.eigenmotion.load_bone_map() == {"FINISHED"} and len(s.bone_map) == 20
+    assert load_bone_map(m.path) == TARGET_MAPS["unity_quaternius"]
+    m.pairs.clear()
+    assert bpy.ops.eigenmotion.load_bone_map() == {"FINISHED"} and len(m.pairs) == 20
     # A custom map that leaves the shoulders and hands out: only mapped bones are keyed.
     from eigenmotion.addon.services.capture_keying import key_segments
     from eigenmotion.core.footage.capture import Segment

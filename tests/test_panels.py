@@ -57,9 +57,9 @@ def draw_all(bpy):
         if issubclass(cls, bpy.types.Panel):
             cls.draw(SimpleNamespace(layout=layout), context)
     s = context.scene.eigenmotion
-    for cls, items in ((panels.EIGENMOTION_UL_segments, s.segments),
-                       (panels.EIGENMOTION_UL_bone_map, s.bone_map),
-                       (panels.EIGENMOTION_UL_takes, s.footage_takes)):
+    for cls, items in ((panels.EIGENMOTION_UL_segments, s.capture.segments),
+                       (panels.EIGENMOTION_UL_bone_map, s.bone_map.pairs),
+                       (panels.EIGENMOTION_UL_takes, s.teach.takes)):
         for item in items:
             cls.draw_item(None, context, CheckingLayout(bpy, shown), s, item, 0, s, "", 0)
     return shown
@@ -70,21 +70,21 @@ def test_every_panel_and_list_draws(blend, state):
     bpy = blend
     s = bpy.context.scene.eigenmotion
     if state == "filled":
-        s.database_path, s.teach_csv = "/tmp/db.sqlite", "/tmp/clips.csv"
-        s.build_status = s.database_status = s.teach_status = s.capture_status = "status"
+        s.database_path, s.teach.csv = "/tmp/db.sqlite", "/tmp/clips.csv"
+        s.build.status = s.database_status = s.teach.status = s.capture.status = "status"
         s.database_motions = "walk, fall"
-        seg = s.segments.add()
+        seg = s.capture.segments.add()
         seg.motion, seg.use_override = "walk", True
-        s.segments.add().motion = "fall"
-        pair = s.bone_map.add()
+        s.capture.segments.add().motion = "fall"
+        pair = s.bone_map.pairs.add()
         pair.avatar, pair.target = "Hips", "pelvis"
-        take = s.footage_takes.add()
+        take = s.teach.takes.add()
         take.take, take.motion, take.sources = 0, "fall", "clip.mp4"
         coll = bpy.data.collections.new("C")
         bpy.context.scene.collection.children.link(coll)
         from eigenmotion.addon.services.avatar import build_armature
 
-        s.target = build_armature(coll)
+        s.capture.target = build_armature(coll)
     shown = draw_all(bpy)
     operators = {name for kind, name in shown if kind == "operator"}
     assert {"eigenmotion.build_database", "eigenmotion.inspect_database",
@@ -93,7 +93,7 @@ def test_every_panel_and_list_draws(blend, state):
     if state == "filled":
         assert {"eigenmotion.rekey_segments", "eigenmotion.export_bvh",
                 "eigenmotion.remove_footage_take"} <= operators
-        assert ("prop", "teach_frame_base") in shown and ("prop", "teach_motion") not in shown
+        assert ("prop", "frame_base") in shown and ("prop", "motion") not in shown
     else:
-        assert ("prop", "teach_motion") in shown
+        assert ("prop", "motion") in shown
         assert any(kind == "label" and text.startswith("Default: ") for kind, text in shown)

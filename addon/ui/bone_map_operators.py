@@ -7,24 +7,26 @@ from ...core.transfer.avatar_to_character import TARGET_MAPS, detect_target_map,
 from .operator_base import ReportingOperator
 
 
-def settings_map(settings):
-    """The panel's bone map as a dict (avatar → character bone), or None if empty."""
-    pairs = {p.avatar: p.target for p in settings.bone_map if p.target}
+def settings_map(bone_map):
+    """The panel's bone map (``scene.eigenmotion.bone_map``) as a dict (avatar → character
+    bone), or None if empty."""
+    pairs = {p.avatar: p.target for p in bone_map.pairs if p.target}
     return pairs or None
 
 
-def fill_map(settings, mapping):
-    settings.bone_map.clear()
+def fill_map(bone_map, mapping):
+    bone_map.pairs.clear()
     for avatar, target in mapping.items():
-        pair = settings.bone_map.add()
+        pair = bone_map.pairs.add()
         pair.avatar, pair.target = avatar, target
 
 
 class _BoneMapOperator(ReportingOperator):
-    """Edits the scene's bone map: ``edit(settings)`` returns the message."""
+    """Edits the scene's bone map: ``edit(bone_map, character)`` returns the message."""
 
     def run(self, context):
-        return self.edit(context.scene.eigenmotion)
+        settings = context.scene.eigenmotion
+        return self.edit(settings.bone_map, settings.capture.target)
 
 
 class EIGENMOTION_OT_fill_bone_map(_BoneMapOperator, bpy.types.Operator):
@@ -33,14 +35,14 @@ class EIGENMOTION_OT_fill_bone_map(_BoneMapOperator, bpy.types.Operator):
     bl_idname = "eigenmotion.fill_bone_map"
     bl_label = "Fill Bone Map"
 
-    def edit(self, s):
-        key = s.bone_map_preset
+    def edit(self, m, character):
+        key = m.preset
         if key == "AUTO":
-            if s.target is None:
+            if character is None:
                 raise InputError("Choose the character armature to detect its bone map")
-            key = detect_target_map(b.name for b in s.target.data.bones)
-        fill_map(s, TARGET_MAPS[key])
-        return f"Bone map filled from the {key} preset ({len(s.bone_map)} bones)"
+            key = detect_target_map(b.name for b in character.data.bones)
+        fill_map(m, TARGET_MAPS[key])
+        return f"Bone map filled from the {key} preset ({len(m.pairs)} bones)"
 
 
 class EIGENMOTION_OT_save_bone_map(_BoneMapOperator, bpy.types.Operator):
@@ -49,13 +51,13 @@ class EIGENMOTION_OT_save_bone_map(_BoneMapOperator, bpy.types.Operator):
     bl_idname = "eigenmotion.save_bone_map"
     bl_label = "Save Bone Map"
 
-    def edit(self, s):
-        if not s.bone_map_path:
+    def edit(self, m, character):
+        if not m.path:
             raise InputError("Choose a bone map file first")
-        mapping = settings_map(s)
+        mapping = settings_map(m)
         if mapping is None:
             raise InputError("The bone map is empty: fill it first")
-        path = save_bone_map(bpy.path.abspath(s.bone_map_path), mapping)
+        path = save_bone_map(bpy.path.abspath(m.path), mapping)
         return f"Bone map saved to {path}"
 
 
@@ -65,11 +67,11 @@ class EIGENMOTION_OT_load_bone_map(_BoneMapOperator, bpy.types.Operator):
     bl_idname = "eigenmotion.load_bone_map"
     bl_label = "Load Bone Map"
 
-    def edit(self, s):
-        if not s.bone_map_path:
+    def edit(self, m, character):
+        if not m.path:
             raise InputError("Choose a bone map file first")
-        fill_map(s, load_bone_map(bpy.path.abspath(s.bone_map_path)))
-        return f"Bone map loaded ({len(s.bone_map)} bones)"
+        fill_map(m, load_bone_map(bpy.path.abspath(m.path)))
+        return f"Bone map loaded ({len(m.pairs)} bones)"
 
 
 CLASSES = (EIGENMOTION_OT_fill_bone_map, EIGENMOTION_OT_save_bone_map,

@@ -24,21 +24,22 @@ def footage_path(settings):
 
 
 def _inputs(context):
-    s = context.scene.eigenmotion
+    settings = context.scene.eigenmotion
+    s = settings.capture
     video = footage_path(s)
-    database = preferences.database_path(s)
-    if not s.database_path and not pathlib.Path(database).is_file():
+    database = preferences.database_path(settings)
+    if not settings.database_path and not pathlib.Path(database).is_file():
         raise InputError(f"Choose the motion database first (no default database at {database}; "
                          f"Build Database writes one there)")
     if s.target is None:
         raise InputError("Choose the character armature to key")
     plate = read_plate(bpy.path.abspath(s.plate_path), shown=s.plate_path) \
         if s.plate_path else None
-    end = None if s.footage_end < 0 else s.footage_end
+    end = None if s.end < 0 else s.end
     return {"video": video,
             "database": database, "armature": s.target.name,
-            "start": s.footage_start, "end": end, "plate": plate, "nla": s.use_nla,
-            "mapping": settings_map(s), "previews": True}
+            "start": s.start, "end": end, "plate": plate, "nla": s.use_nla,
+            "mapping": settings_map(settings.bone_map), "previews": True}
 
 
 class EIGENMOTION_OT_capture_footage(JobOperator, bpy.types.Operator):
@@ -52,16 +53,16 @@ class EIGENMOTION_OT_capture_footage(JobOperator, bpy.types.Operator):
         return capture_keying.iter_capture_onto(**_inputs(context))
 
     def set_status(self, context, text):
-        context.scene.eigenmotion.capture_status = text
+        context.scene.eigenmotion.capture.status = text
 
     def finish(self, context, result):
         doc, segments, report = result
-        s = context.scene.eigenmotion
+        s = context.scene.eigenmotion.capture
         segment_list.store_segments(s, segments, doc["fps"], doc["frame_count"])
         segment_list.store_previews(segments, doc["database"])
-        s.capture_status = (f"{len(segments)} segments, {len(report['keyed'])} keyed onto "
-                            f"{s.target.name} (bone map {report['bone_map']})")
-        return f"Captured: {s.capture_status}"
+        s.status = (f"{len(segments)} segments, {len(report['keyed'])} keyed onto "
+                    f"{s.target.name} (bone map {report['bone_map']})")
+        return f"Captured: {s.status}"
 
 
 class EIGENMOTION_OT_rekey_segments(ReportingOperator, bpy.types.Operator):
@@ -73,19 +74,18 @@ class EIGENMOTION_OT_rekey_segments(ReportingOperator, bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         s = getattr(context.scene, "eigenmotion", None)
-        return s is not None and len(s.segments) > 0
+        return s is not None and len(s.capture.segments) > 0
 
     def run(self, context):
-        s = context.scene.eigenmotion
+        s = context.scene.eigenmotion.capture
         if s.target is None:
             raise InputError("Choose the character armature to key")
         segments = segment_list.segments_from_settings(s)
-        report = capture_keying.key_segments(s.target, segments, s.footage_fps,
-                                             s.footage_frames - s.footage_start,
-                                             s.footage_start, nla=s.use_nla,
-                                             mapping=settings_map(s))
-        s.capture_status = f"re-keyed {len(report['keyed'])} segments onto {s.target.name}"
-        return s.capture_status
+        report = capture_keying.key_segments(s.target, segments, s.fps, s.frames - s.start,
+                                             s.start, nla=s.use_nla,
+                                             mapping=settings_map(context.scene.eigenmotion.bone_map))
+        s.status = f"re-keyed {len(report['keyed'])} segments onto {s.target.name}"
+        return s.status
 
 
 CLASSES = (EIGENMOTION_OT_capture_footage, EIGENMOTION_OT_rekey_segments)

@@ -3,35 +3,37 @@
 import bpy
 
 from ...core.errors import InputError
+from ...core.method.build import BuildOptions
 from ...core.method.summary import summarise_database
+from ...core.params import VARIANTS
 from ..services import database_build
 from . import preferences
 from .operator_base import JobOperator, ReportingOperator
 
 
 def build_options_from_settings(settings):
-    """:class:`~..services.database_build.BuildOptions` from the scene's Eigenmotion settings
+    """:class:`~...core.method.build.BuildOptions` from the scene's Eigenmotion settings
     (an empty Database field writes the default database of the preferences' folder)."""
+    b = settings.build
     try:
-        elevations = tuple(float(v) for v in settings.ring_elevations.split(",") if v.strip())
+        elevations = tuple(float(v) for v in b.elevations.split(",") if v.strip())
     except ValueError:
         raise InputError(f"elevations must be comma-separated degrees, got "
-                         f"{settings.ring_elevations!r}") from None
-    variants = tuple(v for v in ("average", "slim", "heavy") if getattr(settings, f"variant_{v}"))
+                         f"{b.elevations!r}") from None
+    variants = tuple(v for v in VARIANTS if v in b.variants)
     if not variants:
         raise InputError("choose at least one body variant")
-    return database_build.BuildOptions(
+    return BuildOptions(
         output=preferences.database_path(settings, create=True),
-        avatar=settings.avatar.name if settings.avatar else "",
+        avatar=b.avatar.name if b.avatar else "",
         variants=variants,
-        actions=tuple(a.strip() for a in settings.actions.split(",") if a.strip()),
-        n_azimuths=settings.ring_azimuths, elevations=elevations,
-        distance=settings.ring_distance, lens=settings.ring_lens,
-        resolution=settings.silhouette_resolution,
-        template={"size": settings.template_size, "step": settings.template_step,
-                  "phases": settings.template_phases,
-                  "filter": None if settings.template_filter == "none" else settings.template_filter},
-        threshold="views" if settings.calibrate_threshold else None)
+        actions=tuple(a.strip() for a in b.actions.split(",") if a.strip()),
+        n_azimuths=b.azimuths, elevations=elevations, distance=b.distance, lens=b.lens,
+        resolution=b.resolution,
+        template={"size": b.template_size, "step": b.template_step,
+                  "phases": b.template_phases,
+                  "filter": None if b.template_filter == "none" else b.template_filter},
+        threshold="views" if b.calibrate_threshold else None)
 
 
 class EIGENMOTION_OT_inspect_database(ReportingOperator, bpy.types.Operator):
@@ -63,21 +65,20 @@ class EIGENMOTION_OT_build_database(JobOperator, bpy.types.Operator):
         return database_build.iter_build(build_options_from_settings(context.scene.eigenmotion))
 
     def show_progress(self, context, progress):
-        settings = context.scene.eigenmotion
-        settings.build_progress = progress.fraction
-        settings.build_status = (f"{progress.done}/{progress.total} clip views: "
-                                 f"{progress.message} (Esc cancels)")
-        return settings.build_progress
+        b = context.scene.eigenmotion.build
+        b.progress = progress.fraction
+        b.status = f"{progress.done}/{progress.total} clip views: {progress.message} (Esc cancels)"
+        return b.progress
 
     def set_status(self, context, text):
-        context.scene.eigenmotion.build_status = text
+        context.scene.eigenmotion.build.status = text
 
     def finish(self, context, report):
-        settings = context.scene.eigenmotion
-        settings.build_progress = 1.0
-        settings.build_status = (f"{report.entries} entries, {len(report.motions)} motions, "
-                                 f"{report.views} views in {report.seconds:.1f} s")
-        return f"Motion database written: {report.path} ({settings.build_status})"
+        b = context.scene.eigenmotion.build
+        b.progress = 1.0
+        b.status = (f"{report.entries} entries, {len(report.motions)} motions, "
+                    f"{report.views} views in {report.seconds:.1f} s")
+        return f"Motion database written: {report.path} ({b.status})"
 
 
 CLASSES = (EIGENMOTION_OT_inspect_database, EIGENMOTION_OT_build_database)

@@ -18,14 +18,14 @@ class EIGENMOTION_OT_export_bvh(ReportingOperator, bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         s = getattr(context.scene, "eigenmotion", None)
-        return s is not None and s.target is not None
+        return s is not None and s.capture.target is not None
 
     def invoke(self, context, event):
         context.window_manager.fileselect_add(self)
         return {"RUNNING_MODAL"}
 
     def run(self, context):
-        return f"Exported {export_bvh(context.scene.eigenmotion.target, self.filepath)}"
+        return f"Exported {export_bvh(context.scene.eigenmotion.capture.target, self.filepath)}"
 
 
 CLASSES = (EIGENMOTION_OT_export_bvh,)

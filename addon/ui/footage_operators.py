@@ -10,28 +10,26 @@ from . import preferences
 from .operator_base import JobOperator, ReportingOperator
 
 
-def clips_from_settings(settings):
-    """The clips the panel describes: its CSV clip list, or its one labelled clip."""
-    if settings.teach_csv:
-        return read_clip_csv(bpy.path.abspath(settings.teach_csv),
-                             frame_base=settings.teach_frame_base)
-    if not settings.teach_footage:
+def clips_from_settings(teach):
+    """The clips the panel describes (``scene.eigenmotion.teach``): its CSV clip list, or its
+    one labelled clip."""
+    if teach.csv:
+        return read_clip_csv(bpy.path.abspath(teach.csv), frame_base=teach.frame_base)
+    if not teach.footage:
         raise InputError("Choose the footage to teach (a video file or image folder), or a "
                          "clip list")
-    if not settings.teach_motion.strip():
+    if not teach.motion.strip():
         raise InputError("Name the motion the footage shows")
-    end = None if settings.teach_end < 0 else settings.teach_end
-    return [FootageClip((bpy.path.abspath(settings.teach_footage),), settings.teach_motion.strip(),
-                        settings.teach_start, end,
-                        ((settings.teach_azimuth, settings.teach_elevation),),
-                        settings.teach_action.strip())]
+    end = None if teach.end < 0 else teach.end
+    return [FootageClip((bpy.path.abspath(teach.footage),), teach.motion.strip(), teach.start,
+                        end, ((teach.azimuth, teach.elevation),), teach.action.strip())]
 
 
-def store_takes(settings, database):
+def store_takes(teach, database):
     """Mirror the database's footage takes into the panel's list."""
-    settings.footage_takes.clear()
+    teach.takes.clear()
     for t in list_takes(database):
-        item = settings.footage_takes.add()
+        item = teach.takes.add()
         item.take, item.motion, item.entries = t["take"], t["motion"], t["entries"]
         item.frame_start, item.frame_end = t["frames"]
         item.sources = ", ".join(bpy.path.basename(p) for p in t["sources"])
@@ -48,18 +46,17 @@ class EIGENMOTION_OT_add_footage_entries(JobOperator, bpy.types.Operator):
 
     def steps(self, context):
         s = context.scene.eigenmotion
-        return iter_add_footage(preferences.database_path(s), clips_from_settings(s))
+        return iter_add_footage(preferences.database_path(s), clips_from_settings(s.teach))
 
     def set_status(self, context, text):
-        context.scene.eigenmotion.teach_status = text
+        context.scene.eigenmotion.teach.status = text
 
     def finish(self, context, database):
-        s = context.scene.eigenmotion
-        store_takes(s, database)
-        footage = sum(t.entries for t in s.footage_takes)
-        s.teach_status = (f"{len(database)} entries ({footage} from footage in "
-                          f"{len(s.footage_takes)} takes)")
-        return f"Database updated: {s.teach_status}"
+        t = context.scene.eigenmotion.teach
+        store_takes(t, database)
+        footage = sum(take.entries for take in t.takes)
+        t.status = f"{len(database)} entries ({footage} from footage in {len(t.takes)} takes)"
+        return f"Database updated: {t.status}"
 
 
 class _TakesOperator(ReportingOperator):
@@ -69,13 +66,13 @@ class _TakesOperator(ReportingOperator):
     bl_options = {"REGISTER"}  # changes a file on disk, not the scene
 
     def set_status(self, context, text):
-        context.scene.eigenmotion.teach_status = text
+        context.scene.eigenmotion.teach.status = text
 
     def run(self, context):
         s = context.scene.eigenmotion
         database, status = self.work(s)
-        store_takes(s, database)
-        s.teach_status = status
+        store_takes(s.teach, database)
+        s.teach.status = status
         return status
 
 

@@ -33,8 +33,8 @@ class EIGENMOTION_PT_database(_EigenmotionPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("eigenmotion.build_database", icon="RENDER_ANIMATION")
         row.operator("eigenmotion.inspect_database", icon="VIEWZOOM")
-        if settings.build_status:
-            layout.label(text=settings.build_status)
+        if settings.build.status:
+            layout.label(text=settings.build.status)
         if settings.database_status:
             box = layout.box()
             box.label(text=settings.database_status)
@@ -62,29 +62,28 @@ class EIGENMOTION_PT_add_footage(_EigenmotionPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        s = context.scene.eigenmotion
         layout.use_property_split = True
-        layout.prop(s, "teach_csv")
-        if s.teach_csv:
-            layout.prop(s, "teach_frame_base")
+        t = context.scene.eigenmotion.teach
+        layout.prop(t, "csv")
+        if t.csv:
+            layout.prop(t, "frame_base")
         else:
-            layout.prop(s, "teach_footage")
-            layout.prop(s, "teach_motion")
-            layout.prop(s, "teach_action")
+            layout.prop(t, "footage")
+            layout.prop(t, "motion")
+            layout.prop(t, "action")
             col = layout.column(align=True)
-            col.prop(s, "teach_start")
-            col.prop(s, "teach_end")
+            col.prop(t, "start")
+            col.prop(t, "end")
             col = layout.column(align=True, heading="Camera")
-            col.prop(s, "teach_azimuth")
-            col.prop(s, "teach_elevation")
+            col.prop(t, "azimuth")
+            col.prop(t, "elevation")
         layout.use_property_split = False
         row = layout.row(align=True)
         row.operator("eigenmotion.add_footage_entries", icon="ADD")
         row.operator("eigenmotion.list_footage_takes", text="", icon="FILE_REFRESH")
-        if s.teach_status:
-            layout.label(text=s.teach_status)
-        layout.template_list("EIGENMOTION_UL_takes", "", s, "footage_takes", s,
-                             "footage_take_index", rows=3)
+        if t.status:
+            layout.label(text=t.status)
+        layout.template_list("EIGENMOTION_UL_takes", "", t, "takes", t, "take_index", rows=3)
 
 
 class EIGENMOTION_PT_build(_EigenmotionPanel, bpy.types.Panel):
@@ -95,25 +94,18 @@ class EIGENMOTION_PT_build(_EigenmotionPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        settings = context.scene.eigenmotion
+        b = context.scene.eigenmotion.build
         layout.use_property_split = True
-        layout.prop(settings, "avatar")
-        row = layout.row(align=True, heading="Variants")
-        for v in ("average", "slim", "heavy"):
-            row.prop(settings, f"variant_{v}", toggle=True)
-        layout.prop(settings, "actions")
+        layout.prop(b, "avatar")
+        layout.row(align=True, heading="Variants").prop(b, "variants", toggle=True)
+        layout.prop(b, "actions")
         col = layout.column(heading="Camera Ring")
-        col.prop(settings, "ring_azimuths")
-        col.prop(settings, "ring_elevations")
-        col.prop(settings, "ring_distance")
-        col.prop(settings, "ring_lens")
-        col.prop(settings, "silhouette_resolution")
+        for name in ("azimuths", "elevations", "distance", "lens", "resolution"):
+            col.prop(b, name)
         col = layout.column(heading="Template")
-        col.prop(settings, "template_size")
-        col.prop(settings, "template_step")
-        col.prop(settings, "template_phases")
-        col.prop(settings, "template_filter")
-        layout.prop(settings, "calibrate_threshold")
+        for name in ("template_size", "template_step", "template_phases", "template_filter"):
+            col.prop(b, name)
+        layout.prop(b, "calibrate_threshold")
 
 
 class EIGENMOTION_UL_segments(bpy.types.UIList):
@@ -139,18 +131,18 @@ class EIGENMOTION_PT_capture(_EigenmotionPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        s = context.scene.eigenmotion
+        s = context.scene.eigenmotion.capture
         layout.prop(s, "footage_path", text="")
         layout.prop(s, "footage_clip")
         row = layout.row(align=True)
-        row.prop(s, "footage_start")
-        row.prop(s, "footage_end")
+        row.prop(s, "start")
+        row.prop(s, "end")
         layout.prop(s, "plate_path")
         layout.prop(s, "target")
         layout.prop(s, "use_nla")
         layout.operator("eigenmotion.capture_footage", icon="TRACKING")
-        if s.capture_status:
-            layout.label(text=s.capture_status)
+        if s.status:
+            layout.label(text=s.status)
         if len(s.segments):
             layout.template_list("EIGENMOTION_UL_segments", "", s, "segments", s,
                                  "segment_index", rows=5)
@@ -170,7 +162,7 @@ class EIGENMOTION_UL_bone_map(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
         row = layout.row(align=True)
         row.label(text=item.avatar)
-        target = context.scene.eigenmotion.target
+        target = context.scene.eigenmotion.capture.target
         if target is not None:
             row.prop_search(item, "target", target.data, "bones", text="")
         else:
@@ -185,17 +177,16 @@ class EIGENMOTION_PT_bone_map(_EigenmotionPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        s = context.scene.eigenmotion
+        m = context.scene.eigenmotion.bone_map
         row = layout.row(align=True)
-        row.prop(s, "bone_map_preset", text="")
+        row.prop(m, "preset", text="")
         row.operator("eigenmotion.fill_bone_map", text="Fill")
-        layout.template_list("EIGENMOTION_UL_bone_map", "", s, "bone_map", s, "bone_map_index",
-                             rows=6)
-        layout.prop(s, "bone_map_path", text="")
+        layout.template_list("EIGENMOTION_UL_bone_map", "", m, "pairs", m, "index", rows=6)
+        layout.prop(m, "path", text="")
         row = layout.row(align=True)
         row.operator("eigenmotion.load_bone_map", icon="IMPORT")
         row.operator("eigenmotion.save_bone_map", icon="EXPORT")
-        if not len(s.bone_map):
+        if not len(m.pairs):
             layout.label(text="Empty: the preset that fits the character is used", icon="INFO")
 
 

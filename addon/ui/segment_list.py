@@ -31,7 +31,7 @@ def store_previews(segments, database_path):
 
 
 def store_segments(settings, segments, fps, n_frames):
-    """Mirror captured segments into the scene settings (for the panel and re-keying)."""
+    """Mirror captured segments into the capture settings (for the panel and re-keying)."""
     settings.segments.clear()
     for seg in segments:
         item = settings.segments.add()
@@ -41,7 +41,7 @@ def store_segments(settings, segments, fps, n_frames):
         item.threshold = seg.threshold if np.isfinite(seg.threshold) else 0.0
         item.azimuth, item.elevation = seg.view if seg.view is not None else (0.0, 0.0)
         item.use_override = False
-    settings.footage_fps, settings.footage_frames = float(fps), int(n_frames)
+    settings.fps, settings.frames = float(fps), int(n_frames)
 
 
 def segments_from_settings(settings):
