@@ -235,18 +235,16 @@ def _cmd_demo(args):
     return 0
 
 
-def build_parser():
-    """The argparse parser of every command."""
-    parser = argparse.ArgumentParser(
-        prog="eigenmotion",
-        description="Markerless motion capture from one video (JP 2008-165580 method).")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-
+def _add_info(sub):
+    """``info``: describe a database."""
     info = sub.add_parser("info", help="describe a motion database file")
     info.add_argument("database", help="path of a .sqlite motion database")
     info.add_argument("--json", action="store_true", help="print JSON instead of text")
     info.set_defaults(func=_cmd_info)
 
+
+def _add_build(sub):
+    """``build``: film the avatar's motions into a database."""
     b = sub.add_parser("build", help="film the avatar's motions with the camera ring into a database",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     b.add_argument("--out", required=True, help="motion database file to write (.sqlite)")
@@ -294,6 +292,9 @@ def build_parser():
     b.add_argument("--quiet", action="store_true", help="no progress lines")
     b.set_defaults(func=_cmd_build)
 
+
+def _add_capture(sub):
+    """``capture``: find the database's motions in a video."""
     c = sub.add_parser("capture", help="find the database's motions in a video (JSON segments)",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     c.add_argument("video", help="video file (any format OpenCV reads) or image-sequence folder")
@@ -315,6 +316,9 @@ def build_parser():
     c.add_argument("--quiet", action="store_true", help="no segment lines")
     c.set_defaults(func=_cmd_capture)
 
+
+def _add_add_footage(sub):
+    """``add-footage``: teach the database from real footage."""
     f = sub.add_parser("add-footage", help="teach the database motions from real footage "
                        "(entries cut the way capture cuts windows; eigenspace refit)",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
@@ -344,6 +348,9 @@ def build_parser():
     f.add_argument("--quiet", action="store_true", help="no progress lines")
     f.set_defaults(func=_cmd_add_footage)
 
+
+def _add_entries(sub):
+    """``entries`` and ``remove-footage``: list and remove footage takes."""
     e = sub.add_parser("entries", help="list a database's footage takes")
     e.add_argument("--db", required=True, help="motion database (.sqlite)")
     e.add_argument("--json", action="store_true", help="print JSON instead of text")
@@ -354,10 +361,23 @@ def build_parser():
     r.add_argument("--db", required=True, help="motion database (.sqlite), updated in place")
     r.set_defaults(func=_cmd_remove_footage)
 
+
+def _add_demo(sub):
+    """``demo``: the core pipeline on generated data."""
     demo = sub.add_parser("demo", help="run the core pipeline end to end on generated data")
     demo.add_argument("--out", default="build/demo", help="output folder (default: build/demo)")
     demo.add_argument("--seed", type=int, default=0, help="random seed of the held-out clips")
     demo.set_defaults(func=_cmd_demo)
+
+
+def build_parser():
+    """The argparse parser of every command."""
+    parser = argparse.ArgumentParser(
+        prog="eigenmotion",
+        description="Markerless motion capture from one video (JP 2008-165580 method).")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for add in (_add_info, _add_build, _add_capture, _add_add_footage, _add_entries, _add_demo):
+        add(sub)
     return parser
 
 

@@ -267,33 +267,47 @@ def read_clip_csv(path, frame_base=0, columns=None, motions=None):
         if missing:
             raise InputError(f"{path}: missing column(s) {', '.join(sorted(missing))}")
 
-        def field(row, name):
-            keys = _placeholders(layout[name])
-            if any(k not in header for k in keys):
-                return ""  # an optional field the file does not have
-            return layout[name].format(**{k: row[k] or "" for k in keys}).strip()
-
-        clips = []
-        for row_no, row in enumerate(reader, start=2):
-            motion = field(row, "motion")
-            if motions is not None and motion not in motions:
-                continue
-            video = pathlib.Path(field(row, "video"))
-            video = video if video.is_absolute() else path.parent / video
-            view = ()
-            if field(row, "azimuth"):
-                try:
-                    view = ((float(field(row, "azimuth")), float(field(row, "elevation") or 0.0)),)
-                except ValueError:
-                    raise InputError(f"row {row_no}: azimuth/elevation must be degrees") from None
-            clips.append(FootageClip((str(video),), motion,
-                                     _frame(field(row, "start"), row_no, "start", frame_base),
-                                     _frame(field(row, "end"), row_no, "end", frame_base), view,
-                                     field(row, "action")))
+        field = _CsvRow(layout, header)
+        clips = [clip for row_no, row in enumerate(reader, start=2)
+                 if (clip := _csv_clip(row, row_no, field, path.parent, frame_base,
+                                       motions)) is not None]
     if not clips:
         raise InputError(f"{path}: no rows" + (f" of motion(s) {', '.join(sorted(motions))}"
                                                 if motions is not None else ""))
     return clips
+
+
+@dataclass(frozen=True)
+class _CsvRow:
+    """Reads the fields of a CSV row through a layout of format strings."""
+
+    layout: dict
+    header: set
+
+    def __call__(self, row, name):
+        keys = _placeholders(self.layout[name])
+        if any(k not in self.header for k in keys):
+            return ""  # an optional field the file does not have
+        return self.layout[name].format(**{k: row[k] or "" for k in keys}).strip()
+
+
+def _csv_clip(row, row_no, field, folder, frame_base, motions):
+    """The FootageClip of one CSV row, or None when its motion is not wanted."""
+    motion = field(row, "motion")
+    if motions is not None and motion not in motions:
+        return None
+    video = pathlib.Path(field(row, "video"))
+    video = video if video.is_absolute() else folder / video
+    view = ()
+    if field(row, "azimuth"):
+        try:
+            view = ((float(field(row, "azimuth")), float(field(row, "elevation") or 0.0)),)
+        except ValueError:
+            raise InputError(f"row {row_no}: azimuth/elevation must be degrees") from None
+    return FootageClip((str(video),), motion,
+                       _frame(field(row, "start"), row_no, "start", frame_base),
+                       _frame(field(row, "end"), row_no, "end", frame_base), view,
+                       field(row, "action"))
 
 
 def _placeholders(fmt):

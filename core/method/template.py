@@ -50,6 +50,15 @@ _D = TemplateParams  # the one home of the defaults of MotionTemplate's paramete
 _MODES = ("difference", "overlay", "both")
 _WEIGHTINGS = ("uniform", "recency")
 _FILTERS = (None, "log", "sobel")
+# (parameter, test, what the message says it must be)
+_RANGES = (
+    ("pose_weight", lambda v: 0.0 < v < 1.0, "between 0 and 1 (exclusive)"),
+    ("margin", lambda v: 0.0 <= v <= 2.0, "between 0 and 2"),
+    ("filter_sigma", lambda v: v > 0.0, "> 0"),
+    ("min_motion", lambda v: 0.0 <= v < 1.0, "in [0, 1)"),
+    ("change_threshold", lambda v: 0.0 <= v < 1.0, "in [0, 1)"),
+    ("smoothing", lambda v: 0.0 <= v <= 8.0, "between 0 and 8 pixels"),
+)
 
 
 @functools.lru_cache(maxsize=64)
@@ -160,24 +169,12 @@ class MotionTemplate:
         check_positive_int(self.phases, "phases")
         if self.phases > 8:
             raise InputError(f"phases must be at most 8, got {self.phases}")
-        if self.mode not in _MODES:
-            raise InputError(f"mode must be one of {_MODES}, got {self.mode!r}")
-        if not 0.0 < float(self.pose_weight) < 1.0:
-            raise InputError(f"pose_weight must be between 0 and 1 (exclusive), got {self.pose_weight}")
-        if self.weighting not in _WEIGHTINGS:
-            raise InputError(f"weighting must be one of {_WEIGHTINGS}, got {self.weighting!r}")
-        if self.filter not in _FILTERS:
-            raise InputError(f"filter must be one of {_FILTERS}, got {self.filter!r}")
-        if not 0.0 <= float(self.margin) <= 2.0:
-            raise InputError(f"margin must be between 0 and 2, got {self.margin}")
-        if not float(self.filter_sigma) > 0.0:
-            raise InputError(f"filter_sigma must be > 0, got {self.filter_sigma}")
-        if not 0.0 <= float(self.min_motion) < 1.0:
-            raise InputError(f"min_motion must be in [0, 1), got {self.min_motion}")
-        if not 0.0 <= float(self.change_threshold) < 1.0:
-            raise InputError(f"change_threshold must be in [0, 1), got {self.change_threshold}")
-        if not 0.0 <= float(self.smoothing) <= 8.0:
-            raise InputError(f"smoothing must be between 0 and 8 pixels, got {self.smoothing}")
+        for name, allowed in (("mode", _MODES), ("weighting", _WEIGHTINGS), ("filter", _FILTERS)):
+            if getattr(self, name) not in allowed:
+                raise InputError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        for name, ok, says in _RANGES:
+            if not ok(float(getattr(self, name))):
+                raise InputError(f"{name} must be {says}, got {getattr(self, name)}")
 
     def get_params(self):
         """Return the constructor parameters as a JSON-friendly dict."""
