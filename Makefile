@@ -47,12 +47,12 @@ demo: setup
 	./eigenmotion info build/demo/library.sqlite
 
 # Every benchmark prints its table and keeps it in build/bench/<name>.txt (Blender's own
-# log lines left out); `make bench` then pastes them all into README.md.
+# log lines left out); `make bench` then pastes them all into docs/benchmarks.md.
 BENCH_OUT := build/bench
 BENCH_LOG := grep --line-buffered -Ev '^([0-9]{2}:[0-9]{2}\.[0-9]{3} |EGL Error)' | tee
 
 bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-footage
-	$(PY) -m tools.readme_bench
+	$(PY) -m tools.paste_bench
 
 bench-index: setup
 	@mkdir -p $(BENCH_OUT)

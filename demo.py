@@ -1,7 +1,8 @@
 """``make demo`` / ``./eigenmotion demo``: the core pipeline end to end.
 
-Until the Blender database build and footage capture land, the demo runs the
-patent's method on procedurally drawn stick figures (:mod:`.core.generated.synthetic`):
+The first part of ``make demo`` (the Makefile then builds the default database
+from the bundled avatar): the patent's method, with no Blender at all, on
+procedurally drawn stick figures (:mod:`.core.generated.synthetic`):
 
 1. a ring of 12 azimuths × 2 elevations films six motions (one more motion,
    ``raise_arms``, is kept out of the database to show "unknown");

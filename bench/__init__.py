@@ -1,6 +1,6 @@
 """Benchmarks: ``python -m bench.<name>`` from the repo root (``make bench``).
 
-Each prints a table; targets live in the README. Importing this package makes
+Each prints a table; targets and findings live in ``docs/benchmarks.md``. Importing this package makes
 the repo root importable as ``eigenmotion`` (see ``tools/package_alias.py``).
 """
 

@@ -19,7 +19,7 @@ too.
 The Le2i camera looks down about 30°; its azimuth to the person is unknown,
 so entries record (0°, 30°). Fall events are scored as in ``bench-capture``.
 
-Finding (make bench-footage, tables in the README): entries from the same
+Finding (make bench-footage, tables in docs/benchmarks.md): entries from the same
 room's other videos, daily life included, remove every false alarm (video-out
 fall+daily: precision 1.000) but miss 3 more falls (F1 0.933 → 0.928);
 entries from the other room do not help (0.754 with daily life, 0.857

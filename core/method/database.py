@@ -145,7 +145,7 @@ class MotionDatabase:
         return out
 
     def project(self, templates):
-        """Template vectors (n, size*size) or (size*size,) → eigen-coordinates, float32."""
+        """Template vectors (n, n_features) or (n_features,) → eigen-coordinates, float32."""
         return self.eigenspace.transform(templates)
 
     # -- adding and removing entries -------------------------------------------
@@ -394,7 +394,7 @@ def build_database(templates, entries, template=None, n_components=0.95, n_digit
 
     Parameters
     ----------
-    templates : array-like of float32, shape (n, size * size)
+    templates : array-like of float32, shape (n, n_features)
         Template vectors, one per entry (from :meth:`MotionTemplate.transform`).
     entries : sequence of Entry, length n
     template : MotionTemplate, optional

@@ -1,7 +1,8 @@
 """Eigenspace of motion templates: the Karhunen–Loève transform (claim 5, eqs. 2–9).
 
-Templates are points in a space of ``size * size`` dimensions; the KL
-transform (PCA) finds the few directions along which they vary, so every
+Templates are points in a space of ``n_features`` dimensions
+(:attr:`~.template.MotionTemplate.n_features`, 9,216 with the defaults); the
+KL transform (PCA) finds the few directions along which they vary, so every
 template becomes a short vector of eigen-coordinates that can be indexed.
 """
 
@@ -52,7 +53,7 @@ class Eigenspace:
     Notes
     -----
     With fewer samples than features (the usual case: hundreds of templates
-    of 4096 pixels) the eigenvectors are found from the ``n × n`` Gram matrix
+    of thousands of pixels) the eigenvectors are found from the ``n × n`` Gram matrix
     (the snapshot method) instead of the ``d × d`` covariance; both give the
     same subspace. Arithmetic is float64 inside, float32 at the boundary.
     """

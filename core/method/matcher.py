@@ -99,11 +99,11 @@ class Matcher:
         return self.threshold_
 
     def match(self, template):
-        """Match one template vector of shape (size * size,)."""
+        """Match one template vector of shape (n_features,)."""
         return self.match_many(np.asarray(template)[None, :])[0]
 
     def match_many(self, templates):
-        """Match template vectors of shape (n, size * size); returns a list of Match."""
+        """Match template vectors of shape (n, n_features); returns a list of Match."""
         k = check_positive_int(self.n_neighbours, "n_neighbours")
         if self.mode not in ("exact", "approximate"):
             raise InputError(f"mode must be 'exact' or 'approximate', got {self.mode!r}")

@@ -23,9 +23,7 @@ half; posture likewise), so the template also says *when* the figure moved
 and what it looked like before and after. One overlay of a whole window
 cannot: a walk that ends in a fall, and a walk across the room, leave the same
 smear of changed pixels, while their halves (upright strides, then a body
-going down and lying) do not. On the Le2i footage this took the fall F1 from
-0.72 to 0.86 (``bench/capture.py``); see ``bench/template.py`` for the
-synthetic views.
+going down and lying) do not (``docs/benchmarks.md``).
 
 Every frame is first cropped to the figure's bounding box over the whole clip
 (with a margin, keeping the aspect ratio) and resized to ``size × size``, so
@@ -103,11 +101,9 @@ class MotionTemplate:
         silhouette overlay (the motion block and the posture block are each
         normalised, then weighted by ``sqrt(1 - pose_weight)`` and
         ``sqrt(pose_weight)``): motion stays the main cue, posture breaks its
-        ties. Chosen on the Le2i footage one room at a time
-        (``bench/capture.py``): of 0.2, 0.3, 0.35, 0.4 and 0.5 each room's fall
-        F1 is best at 0.3, so the choice made on one room holds on the other.
-        A travelling walk and a fall leave similar smears of motion; where
-        the body ends up (upright, or on the floor) tells them apart.
+        ties: a travelling walk and a fall leave similar smears of motion;
+        where the body ends up (upright, or on the floor) tells them apart.
+        How the value was chosen is in ``docs/benchmarks.md``.
     phases : int, default 2
         Consecutive parts of the clip overlaid separately and placed side by
         side, each weighted by recency within its part (see the module
@@ -188,7 +184,7 @@ class MotionTemplate:
 
     @property
     def n_features(self):
-        """Length of a template vector: ``size * size`` per phase (twice that for "both")."""
+        """Length of a template vector: ``size * size`` per phase and block (``both``: two blocks)."""
         return self.shape[0] * self.shape[1]
 
     @property
