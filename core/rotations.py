@@ -6,7 +6,7 @@ BVH retargeting, keying onto a rig, time warping — uses these helpers.
 
 import numpy as np
 
-__all__ = ["axis_rotation", "yaw_rotation", "matrix_to_quaternion", "quaternion_to_matrix",
+__all__ = ["axis_rotation", "rotation_about", "yaw_rotation", "matrix_to_quaternion", "quaternion_to_matrix",
            "continuous_sign", "local_quaternions", "unit", "rotation_between"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -25,15 +25,17 @@ def axis_rotation(axis, degrees):
     ndarray of float64, shape (3, 3) or (T, 3, 3)
         Right-handed: a positive angle turns the next axis towards the one after.
     """
-    return _rotation(axis, np.radians(np.asarray(degrees, dtype=np.float64)))
+    return rotation_about(axis, np.radians(np.asarray(degrees, dtype=np.float64)))
 
 
 def yaw_rotation(radians):
     """Rotation about the vertical (z) axis by ``radians``, shape (3, 3) or (T, 3, 3)."""
-    return _rotation("z", np.asarray(radians, dtype=np.float64))
+    return rotation_about("z", radians)
 
 
-def _rotation(axis, a):
+def rotation_about(axis, radians):
+    """:func:`axis_rotation` with the angle in radians."""
+    a = np.asarray(radians, dtype=np.float64)
     c, s = np.cos(a), np.sin(a)
     i = _AXES[axis]
     j, k = (i + 1) % 3, (i + 2) % 3

@@ -246,8 +246,7 @@ class CaptureAnalyzer:
                 if (motion not in (UNKNOWN, STILL) and self._label(after) == motion
                         and self._nearest(run) == motion):
                     # The segment keeps the accepted windows' ids for its distance and view.
-                    out[-1].end = after.end
-                    out[-1].windows.extend(after.windows)
+                    out[-1].absorb(after)
                     k += 2
                     continue
             out.append(run)
@@ -283,6 +282,8 @@ class CaptureAnalyzer:
             else:
                 j = i - 1 if best(runs[i - 1]) <= best(runs[i + 1]) else i + 1
             keep, gone = runs[j], runs[i]
+            # The flicker's frames go to its neighbour, its windows do not: the segment
+            # reports the neighbour's own nearest window.
             keep.start, keep.end = min(keep.start, gone.start), max(keep.end, gone.end)
             runs.pop(i)
             runs = self._join_equal(runs)

@@ -11,6 +11,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
+from ..rotations import rotation_about
 from ..validation import check_positive_int
 
 __all__ = ["MOTIONS", "pose", "render_clip"]
@@ -20,11 +21,6 @@ _BONES = (("pelvis", "chest"), ("chest", "neck"), ("neck", "shoulder_l"), ("neck
           ("shoulder_l", "elbow_l"), ("elbow_l", "hand_l"), ("shoulder_r", "elbow_r"),
           ("elbow_r", "hand_r"), ("pelvis", "hip_l"), ("pelvis", "hip_r"), ("hip_l", "knee_l"),
           ("knee_l", "foot_l"), ("hip_r", "knee_r"), ("knee_r", "foot_r"))
-
-
-def _rot_x(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
 
 
 def _params(motion, u):
@@ -69,7 +65,7 @@ def pose(motion, u):
     """
     p = _params(motion, float(u))
     j = {"pelvis": np.array([0.0, 0.0, 1.0 - p["drop"] + p["lift"]])}
-    up = _rot_x(-p["spine"]) @ np.array([0, 0, 0.5])
+    up = rotation_about("x", -p["spine"]) @ np.array([0, 0, 0.5])
     j["chest"] = j["pelvis"] + up
     j["neck"] = j["chest"] + up * 0.3
     for side, sx in (("l", 1.0), ("r", -1.0)):
@@ -77,13 +73,13 @@ def pose(motion, u):
         # Arm: pitch forward by arm_*, abduct sideways by side_*.
         a, b = p[f"arm_{side}"], p[f"side_{side}"]
         upper = np.array([np.sin(b) * sx, -np.sin(a) * np.cos(b), -np.cos(a) * np.cos(b)]) * 0.3
-        bend = _rot_x(-p[f"elbow_{side}"])
+        bend = rotation_about("x", -p[f"elbow_{side}"])
         j[f"elbow_{side}"] = j[f"shoulder_{side}"] + upper
         j[f"hand_{side}"] = j[f"elbow_{side}"] + bend @ upper * 0.9
         j[f"hip_{side}"] = j["pelvis"] + np.array([0.1 * sx, 0, 0])
-        thigh = _rot_x(p[f"hip_{side}"]) @ np.array([0, 0, -0.48])
+        thigh = rotation_about("x", p[f"hip_{side}"]) @ np.array([0, 0, -0.48])
         j[f"knee_{side}"] = j[f"hip_{side}"] + thigh
-        shin = _rot_x(p[f"hip_{side}"] - p[f"knee_{side}"]) @ np.array([0, 0, -0.48])
+        shin = rotation_about("x", p[f"hip_{side}"] - p[f"knee_{side}"]) @ np.array([0, 0, -0.48])
         j[f"foot_{side}"] = j[f"knee_{side}"] + shin
     if p["tilt"]:
         # Topple sideways about the feet.
