@@ -21,6 +21,13 @@ def fill_map(bone_map, mapping):
         pair.avatar, pair.target = avatar, target
 
 
+def _preset_file(bone_map):
+    """The bone map's JSON preset file, absolute."""
+    if not bone_map.path:
+        raise InputError("Choose a bone map file first")
+    return bpy.path.abspath(bone_map.path)
+
+
 class _BoneMapOperator(ReportingOperator):
     """Edits the scene's bone map: ``edit(bone_map, character)`` returns the message."""
 
@@ -52,12 +59,11 @@ class EIGENMOTION_OT_save_bone_map(_BoneMapOperator, bpy.types.Operator):
     bl_label = "Save Bone Map"
 
     def edit(self, m, character):
-        if not m.path:
-            raise InputError("Choose a bone map file first")
+        path = _preset_file(m)
         mapping = settings_map(m)
         if mapping is None:
             raise InputError("The bone map is empty: fill it first")
-        path = save_bone_map(bpy.path.abspath(m.path), mapping)
+        path = save_bone_map(path, mapping)
         return f"Bone map saved to {path}"
 
 
@@ -68,9 +74,7 @@ class EIGENMOTION_OT_load_bone_map(_BoneMapOperator, bpy.types.Operator):
     bl_label = "Load Bone Map"
 
     def edit(self, m, character):
-        if not m.path:
-            raise InputError("Choose a bone map file first")
-        fill_map(m, load_bone_map(bpy.path.abspath(m.path)))
+        fill_map(m, load_bone_map(_preset_file(m)))
         return f"Bone map loaded ({len(m.pairs)} bones)"
 
 
