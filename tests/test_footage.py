@@ -34,12 +34,12 @@ def test_person_still_at_the_start_is_seen_and_leaves_no_ghost(tmp_path):
     assert (clip[30][seat] > 0).mean() > 0.9
     # Started from the first 4 s only, the sitter is part of the background...
     assert (head[30][seat] > 0).mean() < 0.1
-    # ...and once they walk off, the seat they left is a ghost that clip avoids.
+    # ...and once they walk off, the seat they left is a ghost that clip avoids; the
+    # head start has it, but of the two blobs the tracker follows the one that moves.
     seat_after = (slice(45, 95), slice(30, 44))
     assert (clip[140][seat_after] > 0).mean() < 0.05
-    ghost = (head[140][seat_after] > 0).mean()
     walker = (clip[140][:, 110:125] > 0).mean()
-    assert ghost > 0.5 or (head[140][:, 110:125] > 0).mean() < walker
+    assert walker > 0.3 and (head[140][:, 110:125] > 0).mean() >= 0.9 * walker
 
 
 def test_bootstrap_choice_is_checked(tmp_path):
@@ -95,3 +95,75 @@ def test_unreadable_plate_is_named(tmp_path):
         read_plate(junk, shown="//plate.png")
     video = sitter_video(tmp_path / "sitter.avi", n=20, still=5)
     assert cli.main(["capture", str(video), "--db", "unused.sqlite", "--plate", str(junk)]) == 2
+
+
+def room(seed=5, shape=(120, 160)):
+    return cv2.GaussianBlur(np.random.default_rng(seed).integers(90, 220, (*shape, 3))
+                            .astype(np.uint8), (0, 0), 2)
+
+
+def write_video(path, frames, fps=25.0):
+    h, w = frames[0].shape[:2]
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), fps, (w, h))
+    for frame in frames:
+        writer.write(frame)
+    writer.release()
+    return path
+
+
+def person(frame, x, y=40, h=60):
+    out = frame.copy()
+    cv2.rectangle(out, (x, y), (x + 14, y + h), (25, 25, 25), -1)
+    return out
+
+
+def test_exposure_drift_never_makes_the_whole_frame_a_person(tmp_path):
+    """The camera's gain and white balance drift by a third over the clip. No frame's
+    silhouette is the room (once most of the picture differs, the frame is an
+    event and the background starts again), and the walking person is found at
+    the end."""
+    bg = room().astype(np.float32)
+    frames = []
+    for t in range(150):
+        gain = np.array([1.0 + 0.3 * t / 149, 1.0 - 0.2 * t / 149, 1.0 + 0.1 * t / 149])
+        frames.append(np.clip(person(bg, 20 + t // 2) * gain, 0, 255).astype(np.uint8))
+    video = write_video(tmp_path / "drift.avi", frames)
+    masks = dict(silhouettes(str(video)))
+    assert max((m > 0).mean() for m in masks.values()) < 0.25
+    found = [(masks[t] > 0)[45:95, 20 + t // 2 + 2:20 + t // 2 + 12].mean()
+             for t in range(130, 150)]
+    assert np.median(found) > 0.8
+
+
+def test_a_lamp_is_light_not_a_person(tmp_path):
+    """A lamp switched on at frame 90 lights one side of the room more than the
+    other and turns it bluer: gain and shadow tests leave the person alone."""
+    lit = room()
+    ramp = np.linspace(0.45, 1.0, lit.shape[1])[None, :, None] * [0.8, 0.9, 1.25]
+    lamp = (lit.astype(np.float32) * ramp).clip(0, 255).astype(np.uint8)
+    frames = [(lit if t < 90 else lamp) if t < 30 else
+              person(lit if t < 90 else lamp, t // 2) for t in range(170)]
+    video = write_video(tmp_path / "lamp.avi", frames)
+    masks = dict(silhouettes(str(video), bootstrap="head", bootstrap_seconds=1.0))
+    assert all((masks[t] > 0).mean() < 0.1 for t in range(170))
+    found = [(masks[t] > 0)[45:95, t // 2 + 2:t // 2 + 12].mean() for t in range(30, 170)]
+    assert min(found) > 0.8
+
+
+def test_a_whole_frame_change_is_an_event_not_a_person(tmp_path):
+    """The camera is bumped at frame 90 (the picture shifts by 8 pixels): that
+    frame holds no silhouette, and once the background starts again from the new
+    view the walking person is found again."""
+    tiles = np.random.default_rng(7).integers(60, 220, (15, 21, 3)).astype(np.uint8)
+    wall = np.kron(tiles, np.ones((8, 8, 1), np.uint8))  # a tiled wall, 8-pixel tiles
+    lit, bumped = wall[:, :160], wall[:, 8:168]
+    frames = [(lit if t < 90 else bumped) if t < 30 else
+              person(lit if t < 90 else bumped, t // 2) for t in range(200)]
+    video = write_video(tmp_path / "bump.avi", frames)
+    masks = dict(silhouettes(str(video), bootstrap="head", bootstrap_seconds=1.0))
+    assert not masks[90].any()
+    # Never the whole frame; for a second or two the person drags the ghost the new
+    # background caught of them, then the tracker follows the one that moves.
+    assert all((masks[t] > 0).mean() < 0.25 for t in range(200))
+    found = [(masks[t] > 0)[45:95, t // 2 + 2:t // 2 + 12].mean() for t in range(170, 200)]
+    assert np.median(found) > 0.8

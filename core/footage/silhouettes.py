@@ -5,11 +5,16 @@ started from the median of the first seconds of the clip and updated as the
 video plays, with no frame history kept, so memory does not grow with the
 video's length. A person who moves never settles into it; one who lies still
 after a fall stays visible for several seconds before fading into it. A clean
-background image given by the user replaces it. Each frame is compared with
-the plate in a way that ignores shadows and lighting changes (darker or
-brighter, same chromaticity), cleaned with morphology, and the person is the
-largest blob, tracked from frame to frame so that a chair moved in a corner
-does not take over.
+background image given by the user replaces it. Each frame is first corrected
+by a per-channel gain fitted on the background (exposure and white balance
+that drift), then compared with the plate in a way that ignores shadows and
+lighting changes (darker or brighter, same chromaticity), and cleaned with
+morphology. A frame in which most of the picture changed is a lighting or
+camera event, never a person: it has no silhouette and the background starts
+again from it. The person is the largest blob, tracked from frame to frame
+(near where they were, and of several blobs the one that moves) so that a
+chair moved in a corner, or the ghost of where someone stood, does not take
+over.
 """
 
 import pathlib
@@ -170,6 +175,12 @@ class RunningPlate:
             self.plate = cv2.subtract(plate, cv2.bitwise_and(down, self.step))
         return self.plate
 
+    def reseed(self, frame):
+        """Start again from ``frame``, after a change of the whole picture. A person in
+        it leaves a ghost once they move; it fades as any change does, and the
+        tracker follows the blob that moves."""
+        self.plate = frame.copy()
+
 
 CACHE_BYTES = 64 * 2 ** 20  # working frames kept between the two passes (~45 s at 160x120)
 
@@ -246,8 +257,13 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
         ((i, _work(f, width)) for i, f in iter_frames(path, start, end))
     ex = SilhouetteExtractor(running.plate)
     for i, small in frames:
-        ex.set_plate(running.update(i - start, small) if i > boot_end else running.plate)
-        yield i, ex(small)
+        if i > boot_end:
+            ex.set_plate(running.update(i - start, small))
+        mask = ex(small)
+        if ex.event:  # the whole picture changed: start the background again from it
+            running.reseed(small)
+            ex.set_plate(running.plate)
+        yield i, mask
 
 
 class SilhouetteExtractor:
@@ -267,10 +283,25 @@ class SilhouetteExtractor:
         Largest chromaticity difference still counted as shadow.
     min_area : float, default 0.002
         Smallest blob, as a fraction of the frame, that can be a person.
+    event_fraction : float, default 0.5
+        A frame in which more than this share of the pixels differs from the
+        plate is a lighting or camera event (a lamp switched, the camera
+        bumped, someone next to the lens), not a person: its silhouette is
+        empty and :attr:`event` is set, so that the caller can re-seed the
+        background. No person seen by a fixed camera covers half its view.
+    compensate_gain : bool, default True
+        Divide out a per-channel gain fitted on the background before
+        differencing: exposure and white balance that drift over a clip move
+        every background pixel by the same factor, a person does not.
+
+    Attributes
+    ----------
+    event : bool
+        Whether the last frame was a lighting or camera event.
     """
 
     def __init__(self, plate, threshold=28.0, shadow_ratio=(0.45, 1.8), chroma_tolerance=0.035,
-                 min_area=0.002):
+                 min_area=0.002, event_fraction=0.5, compensate_gain=True):
         plate = np.asarray(plate)
         if plate.ndim != 3 or plate.shape[2] != 3 or plate.dtype != np.uint8:
             raise InputError(f"plate must be a uint8 BGR image, got shape {plate.shape} {plate.dtype}")
@@ -278,6 +309,11 @@ class SilhouetteExtractor:
         self.shadow_ratio = shadow_ratio
         self.chroma_tolerance = chroma_tolerance
         self.min_area = min_area
+        self.event_fraction = event_fraction
+        self.compensate_gain = compensate_gain
+        self.event = False
+        self._mask = None  # the last silhouette, kept out of the gain fit
+        self._previous = None  # the last frame, to tell the blob that moves
         self.plate = None
         self.set_plate(plate)
         self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
@@ -300,6 +336,8 @@ class SilhouetteExtractor:
         if small.shape != self.plate.shape:
             raise InputError(f"frame of shape {frame.shape} does not match the plate")
         f = small.astype(np.float32)
+        if self.compensate_gain:
+            f *= self._gain(f)
         d = f - self._plate_f
         fg = cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2
         # The shadow test only where the colour changed: a few percent of the frame.
@@ -313,16 +351,21 @@ class SilhouetteExtractor:
         mask = np.zeros(fg.size, np.uint8)
         mask[changed[~shadow]] = 255
         mask = mask.reshape(fg.shape)
+        self.event = np.count_nonzero(changed[~shadow]) > self.event_fraction * fg.size
+        if self.event:  # not a person: nothing to match, nothing to track
+            self._last, self._previous, self._mask = None, f, None
+            return np.zeros_like(mask)
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
-        return self._person(mask)
+        previous, self._previous = self._previous, f
+        return self._person(mask, f, previous)
 
-    def _person(self, mask):
+    def _person(self, mask, frame, previous):
         n, labels, stats, centres = cv2.connectedComponentsWithStats(mask, connectivity=8)
         areas = stats[1:, cv2.CC_STAT_AREA].astype(np.float64)
         blobs = np.flatnonzero(areas >= self.min_area * mask.size)
         if not blobs.size:
-            self._last = None
+            self._last = self._mask = None
             return np.zeros_like(mask)
         score = areas[blobs]
         if self._last is not None:
@@ -330,10 +373,33 @@ class SilhouetteExtractor:
             diag = float(np.hypot(*mask.shape))
             moved = np.linalg.norm(centres[blobs + 1] - self._last, axis=1)
             score = score / (1.0 + 4.0 * moved / diag)
+        if blobs.size > 1 and previous is not None:
+            # Of several blobs, the one that is moving now is the person: a ghost left
+            # where they stood, or a chair they moved, does not change between frames.
+            d = frame - previous
+            now = (cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2)
+            counts = np.bincount(labels[now], minlength=n)[blobs + 1]
+            score = score * (1.0 + 4.0 * counts / areas[blobs])
         best = int(blobs[np.argmax(score)]) + 1  # the first of equals, as max() picked
         self._last = centres[best]
         out = (labels == best).astype(np.uint8) * 255
         # Fill interior holes (a shirt the colour of the wall behind it).
         filled = out.copy()
         cv2.floodFill(filled, None, (0, 0), 255)
-        return out | (255 - filled)
+        self._mask = out | (255 - filled)
+        return self._mask
+
+    def _gain(self, f):
+        """Per-channel factor (3,) that takes ``f``'s background to the plate's.
+
+        Fitted as the median ratio over a grid of pixels away from the last
+        silhouette, so the person does not pull it; 1 where too few are left.
+        """
+        grid = (slice(None, None, 4), slice(None, None, 4))
+        away = np.ones(f.shape[:2], bool) if self._mask is None else \
+            cv2.dilate(self._mask, self._close) == 0
+        away = away[grid] & (self._plate_f[grid].min(axis=2) > 16)  # not black: a ratio
+        if np.count_nonzero(away) < 0.2 * away.size:
+            return np.ones(3, np.float32)
+        ratio = (self._plate_f[grid][away] + 1.0) / (f[grid][away] + 1.0)
+        return np.median(ratio, axis=0).astype(np.float32)
