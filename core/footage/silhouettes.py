@@ -182,6 +182,7 @@ class RunningPlate:
         self.plate = frame.copy()
 
 
+GAIN_EVERY = 10  # frames between two fits of the exposure gain (0.4 s at 25 fps)
 CACHE_BYTES = 64 * 2 ** 20  # working frames kept between the two passes (~45 s at 160x120)
 
 
@@ -313,6 +314,8 @@ class SilhouetteExtractor:
         self.compensate_gain = compensate_gain
         self.event = False
         self._mask = None  # the last silhouette, kept out of the gain fit
+        self._g = None     # the gain in use, and frames seen
+        self._frames = 0
         self._previous = None  # the last frame, to tell the blob that moves
         self.plate = None
         self.set_plate(plate)
@@ -337,7 +340,11 @@ class SilhouetteExtractor:
             raise InputError(f"frame of shape {frame.shape} does not match the plate")
         f = small.astype(np.float32)
         if self.compensate_gain:
-            f *= self._gain(f)
+            # Refitted every few frames: exposure drifts over seconds, not frames.
+            if self._frames % GAIN_EVERY == 0 or self._g is None:
+                self._g = self._gain(f)
+            self._frames += 1
+            f *= self._g
         d = f - self._plate_f
         fg = cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2
         # The shadow test only where the colour changed: a few percent of the frame.
@@ -353,7 +360,7 @@ class SilhouetteExtractor:
         mask = mask.reshape(fg.shape)
         self.event = np.count_nonzero(changed[~shadow]) > self.event_fraction * fg.size
         if self.event:  # not a person: nothing to match, nothing to track
-            self._last, self._previous, self._mask = None, f, None
+            self._last, self._previous, self._mask, self._g = None, f, None, None
             return np.zeros_like(mask)
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
