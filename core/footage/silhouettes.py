@@ -344,7 +344,8 @@ class SilhouetteExtractor:
             if self._frames % GAIN_EVERY == 0 or self._g is None:
                 self._g = self._gain(f)
             self._frames += 1
-            f *= self._g
+            if np.abs(self._g - 1.0).max() > 0.005:  # within 0.5 %: about a grey level, no more
+                f *= self._g
         d = f - self._plate_f
         fg = cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2
         # The shadow test only where the colour changed: a few percent of the frame.
@@ -360,12 +361,12 @@ class SilhouetteExtractor:
         mask = mask.reshape(fg.shape)
         self.event = np.count_nonzero(changed[~shadow]) > self.event_fraction * fg.size
         if self.event:  # not a person: nothing to match, nothing to track
-            self._last, self._previous, self._mask, self._g = None, f, None, None
+            self._last, self._previous, self._mask, self._g = None, small, None, None
             return np.zeros_like(mask)
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
-        previous, self._previous = self._previous, f
-        return self._person(mask, f, previous)
+        previous, self._previous = self._previous, small
+        return self._person(mask, small, previous)
 
     def _person(self, mask, frame, previous):
         n, labels, stats, centres = cv2.connectedComponentsWithStats(mask, connectivity=8)
@@ -383,8 +384,8 @@ class SilhouetteExtractor:
         if blobs.size > 1 and previous is not None:
             # Of several blobs, the one that is moving now is the person: a ghost left
             # where they stood, or a chair they moved, does not change between frames.
-            d = frame - previous
-            now = (cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2)
+            change = cv2.cvtColor(cv2.absdiff(frame, previous), cv2.COLOR_BGR2GRAY)
+            now = change > self.threshold / 2
             counts = np.bincount(labels[now], minlength=n)[blobs + 1]
             score = score * (1.0 + 4.0 * counts / areas[blobs])
         best = int(blobs[np.argmax(score)]) + 1  # the first of equals, as max() picked
