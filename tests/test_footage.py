@@ -167,3 +167,28 @@ def test_a_whole_frame_change_is_an_event_not_a_person(tmp_path):
     assert all((masks[t] > 0).mean() < 0.25 for t in range(200))
     found = [(masks[t] > 0)[45:95, t // 2 + 2:t // 2 + 12].mean() for t in range(170, 200)]
     assert np.median(found) > 0.8
+
+
+def test_a_small_person_in_high_resolution_footage_is_worked_at_more_pixels(tmp_path):
+    """1280×720, a person 60 pixels tall: at the default 160-pixel working width they
+    would be under 8 pixels, too small to be found at all; the working width is
+    raised until they are at least 24 pixels tall."""
+    rng = np.random.default_rng(3)
+    wall = cv2.resize(rng.integers(90, 220, (45, 80, 3)).astype(np.uint8), (1280, 720),
+                      interpolation=cv2.INTER_NEAREST)
+    frames = []
+    for t in range(60):
+        frame = wall.copy()
+        x = 300 + 6 * t
+        cv2.rectangle(frame, (x, 500), (x + 18, 560), (25, 25, 25), -1)
+        frames.append(frame)
+    video = write_video(tmp_path / "hd.avi", frames)
+    masks = dict(silhouettes(str(video)))
+    assert masks[30].shape[1] >= 480
+    rows = np.flatnonzero(masks[30].any(axis=1))
+    assert rows.size and rows[-1] - rows[0] + 1 >= 20
+    assert all(m.shape == masks[0].shape for m in masks.values())
+    # Footage where the person is big enough keeps the default width.
+    assert next(silhouettes(str(write_video(tmp_path / "sd.avi", [person(room(), 20 + t)
+                                                                  for t in range(40)]))))[1] \
+        .shape[1] == 160

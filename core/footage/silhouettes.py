@@ -183,6 +183,8 @@ class RunningPlate:
 
 
 GAIN_EVERY = 10  # frames between two fits of the exposure gain (0.4 s at 25 fps)
+MIN_AREA = 0.002  # the smallest blob that can be a person, as a share of a 160-pixel-wide frame
+PERSON_PIXELS = 24  # the person's height worked at, at least: half the template's (see silhouettes)
 CACHE_BYTES = 64 * 2 ** 20  # working frames kept between the two passes (~45 s at 160x120)
 
 
@@ -204,7 +206,8 @@ def _first_pass(path, start, end, width, every, cache_bytes):
 
 
 def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip",
-                bootstrap_seconds=4.0, bootstrap_samples=48, cache_bytes=CACHE_BYTES):
+                bootstrap_seconds=4.0, bootstrap_samples=48, cache_bytes=CACHE_BYTES,
+                person_pixels=PERSON_PIXELS):
     """Stream (index, silhouette uint8) over a clip with a running plate.
 
     Parameters
@@ -214,7 +217,9 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
     start, end : int
         0-based frame range, ``end`` inclusive.
     width : int
-        Working width in pixels (frames are downscaled, aspect kept).
+        Working width in pixels (frames are downscaled, aspect kept); with the
+        "clip" start, raised (up to the footage's own width) until the person
+        is ``person_pixels`` tall.
     plate : ndarray, optional
         Clean background image (any size); replaces the running median.
     bootstrap : {"clip", "head"}, default "clip"
@@ -231,6 +236,12 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
         The "clip" start keeps the working frames of its first pass up to this
         many bytes (64 MiB: about 45 s at 160×120), so a clip that fits is
         decoded once; a longer one is decoded twice. Memory is bounded either way.
+    person_pixels : int, default 24
+        Height in working pixels the person should have at least, measured on
+        the first pass's samples (the median of their silhouettes' heights): a
+        person far away in high-resolution footage is worked at more pixels,
+        not shrunk to a few. A figure under half the template's 48 pixels
+        loses detail the template could hold.
     """
     info = open_footage(path)
     if plate is not None:
@@ -241,12 +252,17 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
     if bootstrap not in ("clip", "head"):
         raise InputError(f"bootstrap must be 'clip' or 'head', got {bootstrap!r}")
     running = RunningPlate(info.fps)
-    cache = None
+    cache, min_area = None, MIN_AREA
     if bootstrap == "clip":
         last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
         every = max(1, (last - start + 1) // max(1, int(bootstrap_samples)))
         boot_end = start - 1  # the running update starts at once
         samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
+        wider = _working_width(path, start, last, samples, width, person_pixels, info.width)
+        if wider > width:  # a small person: decode again at the width that shows them
+            min_area = MIN_AREA * (width / wider) ** 2  # the same smallest blob, in pixels
+            width = wider
+            samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
         running.bootstrap(samples)
     else:
         boot_end = start + int(bootstrap_seconds * info.fps)
@@ -256,7 +272,7 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
                                                                    running.every)])
     frames = cache if cache is not None else \
         ((i, _work(f, width)) for i, f in iter_frames(path, start, end))
-    ex = SilhouetteExtractor(running.plate)
+    ex = SilhouetteExtractor(running.plate, min_area=min_area)
     for i, small in frames:
         if i > boot_end:
             ex.set_plate(running.update(i - start, small))
@@ -265,6 +281,39 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
             running.reseed(small)
             ex.set_plate(running.plate)
         yield i, mask
+
+
+def _person_height(samples, min_area=MIN_AREA):
+    """Median height (pixels) of the person's silhouette in ``samples`` against their
+    median, or 0 when no sample shows one."""
+    plate = np.median(np.stack(samples), axis=0).astype(np.uint8)
+    heights = []
+    for sample in samples:
+        rows = np.flatnonzero(SilhouetteExtractor(plate, min_area=min_area)(sample).any(axis=1))
+        if rows.size:
+            heights.append(rows[-1] - rows[0] + 1)
+    return float(np.median(heights)) if heights else 0.0
+
+
+def _working_width(path, start, end, samples, width, person_pixels, native):
+    """The working width at which the person is ``person_pixels`` tall (at least
+    ``width``, at most ``native``). Measured on ``samples`` at ``width``; when the
+    person is too small to be found there, on a dozen frames at up to four times it."""
+    if native <= width:
+        return width
+    height = _person_height(samples)
+    if height == 0.0:
+        probe = min(native, 4 * width)
+        every = max(1, (end - start + 1) // 12)
+        frames = [_work(f, probe) for _, f in iter_frames(path, start, end, every)][:12]
+        # The smallest blob keeps its size in pixels at the probe's resolution.
+        height = _person_height(frames, MIN_AREA * (width / probe) ** 2) * width / probe \
+            if len(frames) > 1 else 0.0
+        if height == 0.0:
+            return width
+    if height >= person_pixels:
+        return width
+    return int(min(native, round(width * person_pixels / height)))
 
 
 class SilhouetteExtractor:
@@ -302,7 +351,7 @@ class SilhouetteExtractor:
     """
 
     def __init__(self, plate, threshold=28.0, shadow_ratio=(0.45, 1.8), chroma_tolerance=0.035,
-                 min_area=0.002, event_fraction=0.5, compensate_gain=True):
+                 min_area=MIN_AREA, event_fraction=0.5, compensate_gain=True):
         plate = np.asarray(plate)
         if plate.ndim != 3 or plate.shape[2] != 3 or plate.dtype != np.uint8:
             raise InputError(f"plate must be a uint8 BGR image, got shape {plate.shape} {plate.dtype}")
