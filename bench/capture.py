@@ -4,8 +4,9 @@ Every video of ``../shared/data/le2i`` goes through the capture pipeline
 (silhouettes → windows → segments) with the default database, which holds no
 footage. A detected ``fall`` segment overlapping a labelled fall window
 (± 0.5 s) is a hit; any other ``fall`` segment is a false alarm. Also: onset
-error (first frame of the hit segment − labelled start), what the no-fall clips
-are called, and the real-time factor from video file to segments. A second
+error (first frame of the hit segment − labelled start; the mean and the median
+of its size), what the no-fall clips are called, and the real-time factor from
+video file to segments. A second
 table runs the same database with its one all-motion threshold instead of
 each motion's own (what databases did before per-motion thresholds).
 
@@ -14,6 +15,7 @@ Usage: python -m bench.capture [--db build/demo/library.sqlite] [--rooms Coffee_
 
 import argparse
 import csv
+import statistics
 import time
 
 import cv2
@@ -96,15 +98,16 @@ def f1_scores(results):
 def print_totals(results, rooms, label="room"):
     w = max(15, len(label))
     print(f"{label:<{w}} {'videos':>6} {'falls':>5} {'TP':>4} {'FP':>4} {'FN':>4} "
-          f"{'precision':>9} {'recall':>7} {'F1':>6} {'|onset| fr':>10} {'RTF':>6}")
+          f"{'precision':>9} {'recall':>7} {'F1':>6} {'|onset| fr':>10} {'median':>6} {'RTF':>6}")
     for room in list(rooms) + ["all"]:
         rs = [r for r in results if room == "all" or r["room"] == room]
         tp, fp, fn, p, rec, f1 = f1_scores(rs)
-        onsets = [abs(r["onset"]) for r in rs if r["onset"] is not None]
+        onsets = sorted(abs(r["onset"]) for r in rs if r["onset"] is not None)
         mean_onset = sum(onsets) / len(onsets) if onsets else float("nan")
+        median = statistics.median(onsets) if onsets else float("nan")
         rtf = sum(r["rtf"] for r in rs) / len(rs)
         print(f"{room:<{w}} {len(rs):>6} {tp + fn:>5} {tp:>4} {fp:>4} {fn:>4} {p:9.3f} {rec:7.3f} "
-              f"{f1:6.3f} {mean_onset:10.1f} {rtf:6.1f}")
+              f"{f1:6.3f} {mean_onset:10.1f} {median:6.1f} {rtf:6.1f}")
 
 
 if __name__ == "__main__":

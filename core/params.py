@@ -60,6 +60,7 @@ class CaptureParams:
     window_seconds: tuple = (1.2, 2.0, 2.8)
     stride_seconds: float = 0.28
     min_segment_seconds: float = 0.6
+    onset_fraction: float = 0.25  # a one-shot motion begins this far into its first window
 
 
 def typed_params(cls, values):

@@ -12,9 +12,10 @@ def analyzer_factory(synthetic_db_inputs):
     mt, X, entries = synthetic_db_inputs
     db = build_database(X, entries, template=mt)
 
-    def make(windows, first=0, last=99, fps=10.0):
+    def make(windows, first=0, last=99, fps=10.0, onset_fraction=0.0):
+        # onset_fraction 0: segments start where their windows do (the rule is tested apart)
         an = CaptureAnalyzer(db, fps, window_seconds=(1.0,), stride_seconds=0.5,
-                             min_segment_seconds=0.6)
+                             min_segment_seconds=0.6, onset_fraction=onset_fraction)
         an.windows = list(windows)
         an.first, an.last, an.saw_person = first, last, True
         return an
@@ -108,3 +109,27 @@ def test_an_unknown_gap_nearest_the_same_motion_is_bridged(analyzer_factory):
 def test_other_unknown_gaps_stay(analyzer_factory, windows):
     segs = analyzer_factory(windows).segments()
     assert [s.motion for s in segs] == [windows[0].motion, "unknown", windows[2].motion]
+
+
+def test_a_one_shot_motion_starts_inside_its_first_window(analyzer_factory):
+    """A fall begins a quarter into the earliest window that shows it (its first frames
+    are the walk before, which the recency-weighted template barely sees); a walk,
+    which the library loops, keeps its start."""
+    windows = [w(0, 39, "walk", 0.3), w(30, 69, "fall", 0.2), w(60, 99, "walk", 0.4)]
+    segs = analyzer_factory(windows, onset_fraction=0.25).segments()
+    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
+        [("walk", 0, 39), ("fall", 40, 69), ("walk", 70, 99)]
+    # Never shorter than a motion can be (0.6 s: 6 frames at 10 fps).
+    segs = analyzer_factory([w(0, 59, "walk", 0.3), w(50, 59, "fall", 0.2, margin=2.0),
+                             w(60, 99, "walk", 0.3)], onset_fraction=0.9).segments()
+    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
+        [("walk", 0, 53), ("fall", 54, 59), ("walk", 60, 99)]
+    # An unknown run keeps its frames.
+    unknown = WindowMatch(30, 69, "unknown", 0.9, False, (0.0, 0.0), (("fall", 0.9),),
+                          margin=0.5)
+    windows = [w(0, 39, "walk", 0.3), unknown, w(60, 99, "walk", 0.4)]
+
+    def spans(fraction):
+        return [(s.motion, s.start_frame, s.end_frame)
+                for s in analyzer_factory(windows, onset_fraction=fraction).segments()]
+    assert spans(0.25) == spans(0.0) == [("walk", 0, 39), ("unknown", 40, 59), ("walk", 60, 99)]

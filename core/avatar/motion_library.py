@@ -277,6 +277,13 @@ def _wave(t, both):
     return d
 
 
+def loops(motion_id):
+    """Whether a motion is cyclic: one the library loops (walk, run). Motions the
+    library does not have (user actions, footage entries) are one-shot."""
+    spec = SPECS.get(motion_id)
+    return spec is not None and spec.loops
+
+
 def motion_spec(motion_id):
     """Metadata of a library motion; :class:`InputError` for an unknown id."""
     if motion_id not in SPECS:

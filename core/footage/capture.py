@@ -12,6 +12,8 @@ at different distances from everything: a long window over walking and a fall
 is near walk *and* near fall, a short one over the fall alone is clearly fall.
 Runs too short to be a motion fold into a neighbour, and an "unknown" run
 between two runs of one motion that is still nearest that motion joins them.
+A one-shot motion (a fall, not a walk) starts where its first window shows
+it, not at that window's first frame: see ``onset_fraction``.
 The windows themselves come from :mod:`.windows`, the one cutter shared with
 footage entries.
 """
@@ -20,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..avatar.motion_library import loops
 from ..errors import InputError
 from ..method.matcher import STILL, UNKNOWN, Matcher
 from ..params import CaptureParams
@@ -115,17 +118,28 @@ class CaptureAnalyzer:
     previews : bool, default False
         Keep a small picture of every window's template (``thumbnail``) for
         the panel's preview; off on the command line, where nobody sees it.
+    onset_fraction : float, default 0.25
+        A segment of a one-shot motion (one the library does not loop) starts
+        this far into the earliest window that gave it; its frames before go
+        to the segment before. Templates weigh a window's later frames more
+        (recency, two phases), so a window matches a fall once the fall fills
+        its later part: its first frames are still what came before. Chosen on
+        the Le2i coffee room (mean onset error 14.8 → 7.9 frames; 0.4, 0.3,
+        0.2, 0.1 gave 13.7, 8.6, 8.2, 10.7) and confirmed on the home room
+        (12.8 → 3.6), with the same falls found.
     """
 
     def __init__(self, database, fps, window_seconds=CaptureParams.window_seconds,
                  stride_seconds=CaptureParams.stride_seconds, threshold=None,
-                 min_segment_seconds=CaptureParams.min_segment_seconds, previews=False):
+                 min_segment_seconds=CaptureParams.min_segment_seconds, previews=False,
+                 onset_fraction=CaptureParams.onset_fraction):
         self.database = database
         self.plan = WindowPlan.for_footage(database, fps, window_seconds, stride_seconds)
         self.fps = float(fps)
         self.matcher = Matcher(database, threshold=threshold)
         self.min_segment = max(1, int(round(min_segment_seconds * self.fps)))
         self.previews = bool(previews)
+        self.onset_fraction = float(onset_fraction)
         self._cutter = WindowCutter(self.plan)
         self.first = None   # first and last frame fed
         self.last = None
@@ -178,7 +192,7 @@ class CaptureAnalyzer:
         if n < self.lengths[0] or not self.windows:
             raise InputError(f"the footage is too short: {n} frames, "
                              f"need at least {self.lengths[0]}")
-        runs = self._bridge(self._merge_short(self._runs(self._frame_windows(n))))
+        runs = self._onsets(self._bridge(self._merge_short(self._runs(self._frame_windows(n)))))
         segments = []
         for run in runs:
             w = self._nearest_window(run.windows)
@@ -252,6 +266,23 @@ class CaptureAnalyzer:
             out.append(run)
             k += 1
         return out
+
+    def _onsets(self, runs):
+        """Start each accepted one-shot motion's run ``onset_fraction`` into its earliest
+        window, keeping at least ``min_segment`` frames; the frames before it join the run
+        before."""
+        for before, run in zip(runs, runs[1:]):
+            w = self.windows[run.windows[0]]
+            if not w.accepted or w.motion in (STILL, UNKNOWN) or loops(w.motion):
+                continue
+            first = min(self.windows[i].start for i in run.windows)
+            span = max(self.windows[i].end - self.windows[i].start + 1 for i in run.windows
+                       if self.windows[i].start == first)
+            onset = first - self.first + int(self.onset_fraction * span)
+            # Never shorter than a motion can be (see min_segment_seconds).
+            start = max(run.start, min(onset, run.end - self.min_segment + 1))
+            before.end, run.start = start - 1, start
+        return runs
 
     def _label(self, run):
         return self.windows[run.windows[0]].motion
