@@ -258,12 +258,14 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
         every = max(1, (last - start + 1) // max(1, int(bootstrap_samples)))
         boot_end = start - 1  # the running update starts at once
         samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
-        wider = _working_width(path, start, last, samples, width, person_pixels, info.width)
+        running.bootstrap(samples)
+        wider = _working_width(path, start, last, samples, running.plate, width, person_pixels,
+                               info.width)
         if wider > width:  # a small person: decode again at the width that shows them
             min_area = MIN_AREA * (width / wider) ** 2  # the same smallest blob, in pixels
             width = wider
             samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
-        running.bootstrap(samples)
+            running.bootstrap(samples)
     else:
         boot_end = start + int(bootstrap_seconds * info.fps)
         if end is not None:
@@ -283,31 +285,33 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
         yield i, mask
 
 
-def _person_height(samples, min_area=MIN_AREA):
-    """Median height (pixels) of the person's silhouette in ``samples`` against their
-    median, or 0 when no sample shows one."""
-    plate = np.median(np.stack(samples), axis=0).astype(np.uint8)
+def _person_height(samples, plate=None, min_area=MIN_AREA, n=12):
+    """Median height (pixels) of the person's silhouette in ``n`` of ``samples`` against
+    ``plate`` (default: their median), or 0 when none shows one."""
+    if plate is None:
+        plate = np.median(np.stack(samples), axis=0).astype(np.uint8)
+    extract = SilhouetteExtractor(plate, min_area=min_area)
     heights = []
-    for sample in samples:
-        rows = np.flatnonzero(SilhouetteExtractor(plate, min_area=min_area)(sample).any(axis=1))
+    for sample in samples[::max(1, len(samples) // n)][:n]:
+        rows = np.flatnonzero(extract(sample).any(axis=1))
         if rows.size:
             heights.append(rows[-1] - rows[0] + 1)
     return float(np.median(heights)) if heights else 0.0
 
 
-def _working_width(path, start, end, samples, width, person_pixels, native):
+def _working_width(path, start, end, samples, plate, width, person_pixels, native):
     """The working width at which the person is ``person_pixels`` tall (at least
     ``width``, at most ``native``). Measured on ``samples`` at ``width``; when the
     person is too small to be found there, on a dozen frames at up to four times it."""
     if native <= width:
         return width
-    height = _person_height(samples)
+    height = _person_height(samples, plate)
     if height == 0.0:
         probe = min(native, 4 * width)
         every = max(1, (end - start + 1) // 12)
         frames = [_work(f, probe) for _, f in iter_frames(path, start, end, every)][:12]
         # The smallest blob keeps its size in pixels at the probe's resolution.
-        height = _person_height(frames, MIN_AREA * (width / probe) ** 2) * width / probe \
+        height = _person_height(frames, min_area=MIN_AREA * (width / probe) ** 2) * width / probe \
             if len(frames) > 1 else 0.0
         if height == 0.0:
             return width
@@ -406,9 +410,10 @@ class SilhouetteExtractor:
         shadow = (ratio > self.shadow_ratio[0]) & (ratio < self.shadow_ratio[1]) & \
             (chroma < self.chroma_tolerance)
         mask = np.zeros(fg.size, np.uint8)
-        mask[changed[~shadow]] = 255
+        person = changed[~shadow]
+        mask[person] = 255
         mask = mask.reshape(fg.shape)
-        self.event = np.count_nonzero(changed[~shadow]) > self.event_fraction * fg.size
+        self.event = person.size > self.event_fraction * fg.size
         if self.event:  # not a person: nothing to match, nothing to track
             self._last, self._previous, self._mask, self._g = None, small, None, None
             return np.zeros_like(mask)
