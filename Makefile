@@ -74,6 +74,7 @@ default-db: setup
 # Rebuilt whenever the avatar, its motions or the build code change, so no benchmark
 # measures a database made from older motions.
 build/demo/library.sqlite: assets/eigenmotion_avatar.blend $(shell find core addon -name "*.py")
+	@mkdir -p $(@D)
 	./eigenmotion build --out $@ --quiet
 
 bench-capture: default-db
