@@ -145,7 +145,7 @@ def _frames(text):
 
 
 def _read_plate(path):
-    from .core.footage.silhouettes import read_plate
+    from .core.footage.video import read_plate
 
     return read_plate(path) if path else None
 

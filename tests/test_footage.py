@@ -85,7 +85,7 @@ def test_one_decode_when_the_clip_fits_and_two_when_it_does_not(tmp_path):
 
 def test_unreadable_plate_is_named(tmp_path):
     from eigenmotion import cli
-    from eigenmotion.core.footage.silhouettes import read_plate
+    from eigenmotion.core.footage.video import read_plate
 
     junk = tmp_path / "plate.png"
     junk.write_bytes(b"not a picture")

@@ -34,7 +34,8 @@ def _label(img, text):
 
 def footage_figure(video, segments, db, first, last, out, plate):
     from eigenmotion.core.footage.previews import preview
-    from eigenmotion.core.footage.silhouettes import iter_frames, silhouettes
+    from eigenmotion.core.footage.silhouettes import silhouettes
+    from eigenmotion.core.footage.video import iter_frames
 
     picks = set(np.linspace(first, last, 5).round().astype(int).tolist())
     masks = {i: m for i, m in silhouettes(str(video), plate=plate) if i in picks}

@@ -5,7 +5,7 @@ import pathlib
 import bpy
 
 from ...core.errors import InputError
-from ...core.footage.silhouettes import read_plate
+from ...core.footage.video import read_plate
 from ..services import capture_keying
 from . import preferences, segment_list
 from .bone_map_operators import settings_map

@@ -23,7 +23,8 @@ from ..avatar.motion_library import ACTION_PREFIX, MOTION_IDS
 from ..errors import DatabaseError, InputError
 from ..jobs import Progress, drive, relay
 from ..method.database import Entry, MotionDatabase
-from .silhouettes import open_footage, silhouettes
+from .silhouettes import silhouettes
+from .video import open_footage
 from .windows import WindowCutter, WindowPlan
 
 __all__ = ["FootageClip", "footage_templates", "iter_footage_templates", "window_entries",

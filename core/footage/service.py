@@ -10,7 +10,8 @@ from ..errors import InputError
 from ..jobs import Progress, drive
 from ..method.database import MotionDatabase
 from .capture import CaptureAnalyzer, segments_to_json
-from .silhouettes import open_footage, silhouettes
+from .silhouettes import silhouettes
+from .video import open_footage
 
 __all__ = ["capture_video", "write_json"]
 
