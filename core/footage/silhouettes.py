@@ -25,6 +25,7 @@ from .video import iter_frames, open_footage
 
 __all__ = ["RunningPlate", "SilhouetteExtractor", "silhouettes"]
 
+
 def _work(frame, width):
     h, w = frame.shape[:2]
     if w == width:
@@ -264,7 +265,8 @@ class SilhouetteExtractor:
         self.compensate_gain = compensate_gain
         self.event = False
         self._mask = None  # the last silhouette, kept out of the gain fit
-        self._g = None     # the gain in use, and frames seen
+        self._g = None     # the gain in use, whether it moves any pixel, and frames seen
+        self._apply_gain = False
         self._frames = 0
         self._previous = None  # the last frame, to tell the blob that moves
         self.plate = None
@@ -293,8 +295,10 @@ class SilhouetteExtractor:
             # Refitted every few frames: exposure drifts over seconds, not frames.
             if self._frames % GAIN_EVERY == 0 or self._g is None:
                 self._g = self._gain(f)
+                # Within 0.5 % (about a grey level) the gain is left out.
+                self._apply_gain = bool(np.abs(self._g - 1.0).max() > 0.005)
             self._frames += 1
-            if np.abs(self._g - 1.0).max() > 0.005:  # within 0.5 %: about a grey level, no more
+            if self._apply_gain:
                 f *= self._g
         d = f - self._plate_f
         fg = cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2
