@@ -60,7 +60,9 @@ class CaptureParams:
     window_seconds: tuple = (1.2, 2.0, 2.8)
     stride_seconds: float = 0.28
     min_segment_seconds: float = 0.6
-    onset_fraction: float = 0.25  # a one-shot motion begins this far into its first window
+    onset_fraction: float = 0.25  # a window's evidence for a one-shot motion starts here
+    switch_seconds: float = 0.2   # a change of label costs this long at one margin unit worse
+    max_stretch: float = 2.0      # a one-shot segment lasts at most this times its entry
 
 
 def typed_params(cls, values):

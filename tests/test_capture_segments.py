@@ -12,31 +12,41 @@ def analyzer_factory(synthetic_db_inputs):
     mt, X, entries = synthetic_db_inputs
     db = build_database(X, entries, template=mt)
 
-    def make(windows, first=0, last=99, fps=10.0, onset_fraction=0.0):
-        # onset_fraction 0: segments start where their windows do (the rule is tested apart)
+    def make(windows, first=0, last=99, fps=10.0, threshold=10.0, max_stretch=100.0):
+        # A generous threshold and duration bound: the rules are tested one at a time.
+        # A switch costs 0.2 (0.02 s at 10 fps): a 0.04-better label for 20 frames wins.
         an = CaptureAnalyzer(db, fps, window_seconds=(1.0,), stride_seconds=0.5,
-                             min_segment_seconds=0.6, onset_fraction=onset_fraction)
+                             min_segment_seconds=0.6, threshold=threshold,
+                             max_stretch=max_stretch, switch_seconds=0.02)
         an.windows = list(windows)
         an.first, an.last, an.saw_person = first, last, True
         return an
     return make
 
 
-def w(start, end, motion, distance, margin=None):
-    """A window match; unless given, the margin makes nearer windows more confident."""
+def w(start, end, motion, distance, margin=None, runner_up="squat"):
+    """A window match whose nearest motion is ``motion``; unless given, the margin (to
+    ``runner_up``) makes nearer windows more confident."""
     margin = 1.0 - distance if margin is None else margin
-    return WindowMatch(start, end, motion, distance, True, (0.0, 0.0), ((motion, distance),),
-                       margin=margin)
+    return WindowMatch(start, end, motion, distance, True, (0.0, 0.0),
+                       ((motion, distance), (runner_up, distance + margin)), margin=margin,
+                       nearest=motion)
+
+
+def spans(segments):
+    return [(s.motion, s.start_frame, s.end_frame) for s in segments]
 
 
 def test_segments_cover_every_frame_in_order(analyzer_factory):
+    """A fall begins a quarter into the earliest window that shows it (its first frames
+    are the walk before, which the recency-weighted template barely sees); a walk, which
+    the library loops, speaks for all of its window."""
     an = analyzer_factory([w(0, 39, "walk", 0.3), w(30, 69, "fall", 0.2), w(60, 99, "walk", 0.4)])
     segs = an.segments()
     assert segs[0].start_frame == 0 and segs[-1].end_frame == 99
     for a, b in zip(segs, segs[1:]):
         assert b.start_frame == a.end_frame + 1 and a.motion != b.motion
-    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
-        [("walk", 0, 29), ("fall", 30, 69), ("walk", 70, 99)]
+    assert spans(segs) == [("walk", 0, 39), ("fall", 40, 69), ("walk", 70, 99)]
     assert segs[1].distance == 0.2
 
 
@@ -44,29 +54,39 @@ def test_the_most_confident_window_labels_a_frame(analyzer_factory):
     # A long window over walking and the fall is nearer to walk (0.30) than the short one
     # over the fall alone is to fall (0.45), but fall beats its runner-up by more.
     an = analyzer_factory([w(0, 99, "walk", 0.30, margin=0.02),
-                           w(40, 79, "fall", 0.45, margin=0.20)])
+                           w(40, 79, "fall", 0.45, margin=0.20, runner_up="walk")])
     segs = an.segments()
-    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
-        [("walk", 0, 39), ("fall", 40, 79), ("walk", 80, 99)]
+    assert spans(segs) == [("walk", 0, 49), ("fall", 50, 79), ("walk", 80, 99)]
     assert [s.distance for s in segs] == [0.30, 0.45, 0.30]
 
 
-def test_short_runs_merge_into_the_better_neighbour(analyzer_factory):
+def test_short_runs_are_not_segments(analyzer_factory):
     # A 3-frame "jump" flicker (0.3 s < 0.6 s) between two walks disappears.
     an = analyzer_factory([w(0, 49, "walk", 0.30), w(48, 50, "jump", 0.10),
                            w(51, 99, "walk", 0.35)])
-    segs = an.segments()
-    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == [("walk", 0, 99)]
+    assert spans(an.segments()) == [("walk", 0, 99)]
 
 
 def test_still_only_where_no_window_saw_motion(analyzer_factory):
     still = WindowMatch(0, 59, "still", 0.0, True, None, ())
-    an = analyzer_factory([still, w(40, 99, "wave", 0.5)])
+    an = analyzer_factory([still, w(40, 99, "raise_arms", 0.5)])
     segs = an.segments()
-    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
-        [("still", 0, 39), ("wave", 40, 99)]
+    # raise_arms is one-shot: its evidence starts a quarter into its window (frame 55).
+    assert spans(segs) == [("still", 0, 54), ("raise_arms", 55, 99)]
     assert segs[0].view is None and segs[0].to_json()["view"] == {"azimuth_deg": 0.0,
                                                                     "elevation_deg": 0.0}
+
+
+def test_a_one_shot_motion_lasts_no_longer_than_it_can(analyzer_factory):
+    """The synthetic database's falls last 20 frames at 24 fps (0.83 s): with max_stretch
+    2 a fall segment lasts at most 1.67 s, 16 frames at 10 fps, and what follows is
+    still (lying), not more fall."""
+    still = [WindowMatch(s, s + 19, "still", 0.0, True, None, ()) for s in range(40, 81, 10)]
+    windows = [w(0, 39, "walk", 0.3), w(20, 49, "fall", 0.2, margin=0.9)] + still
+    assert spans(analyzer_factory(windows).segments()) == \
+        [("walk", 0, 26), ("fall", 27, 49), ("still", 50, 99)]
+    assert spans(analyzer_factory(windows, max_stretch=2.0).segments()) == \
+        [("walk", 0, 33), ("fall", 34, 49), ("still", 50, 99)]
 
 
 def test_streaming_feed_checks(analyzer_factory, synthetic_db_inputs):
@@ -86,50 +106,25 @@ def test_streaming_feed_checks(analyzer_factory, synthetic_db_inputs):
 def unknown(start, end, nearest, distance=0.7):
     """A rejected window whose nearest motion is ``nearest``."""
     return WindowMatch(start, end, "unknown", distance, False, (0.0, 0.0),
-                       ((nearest, distance), ("jump", distance + 0.2)), margin=0.2)
+                       ((nearest, distance), ("jump", distance + 0.2)), margin=0.2,
+                       nearest=nearest)
 
 
-def test_an_unknown_gap_nearest_the_same_motion_is_bridged(analyzer_factory):
-    # Fall, a stretch over the fall's threshold but still nearest the fall, fall: one fall.
-    an = analyzer_factory([w(0, 39, "fall", 0.3), unknown(40, 59, "fall"),
-                           w(60, 79, "fall", 0.4), unknown(80, 99, "fall")])
+def test_a_segment_over_its_threshold_is_unknown(analyzer_factory):
+    # The patent's rule per segment: the bend's best window (0.7) is over 0.5.
+    an = analyzer_factory([w(0, 39, "walk", 0.3), unknown(30, 79, "bend"),
+                           w(70, 99, "walk", 0.4)], threshold=0.5)
     segs = an.segments()
-    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
-        [("fall", 0, 79), ("unknown", 80, 99)]
-    # The joined segment reports its accepted windows: distance 0.3, not the gap's 0.7.
+    assert spans(segs) == [("walk", 0, 41), ("unknown", 42, 69), ("walk", 70, 99)]
+    assert (segs[1].accepted, segs[1].distance, segs[1].threshold) == (False, 0.7, 0.5)
+    assert segs[1].candidates[0] == ("bend", 0.7)
+
+
+def test_an_unknown_gap_nearest_the_same_motion_is_one_performance(analyzer_factory):
+    # Walk, a stretch over the walk's threshold but still nearest the walk, walk: one
+    # walk, reporting its nearest window (0.3), not the gap's 0.7.
+    an = analyzer_factory([w(0, 39, "walk", 0.3), unknown(40, 59, "walk"),
+                           w(60, 99, "walk", 0.4)], threshold=0.5)
+    segs = an.segments()
+    assert spans(segs) == [("walk", 0, 99)]
     assert (segs[0].distance, segs[0].accepted) == (0.3, True)
-
-
-@pytest.mark.parametrize("windows", [
-    # nearest another motion: a different performance in between
-    [w(0, 39, "fall", 0.3), unknown(40, 59, "walk"), w(60, 99, "fall", 0.4)],
-    # nearest the fall, but a walk follows
-    [w(0, 39, "fall", 0.3), unknown(40, 59, "fall"), w(60, 99, "walk", 0.4)],
-])
-def test_other_unknown_gaps_stay(analyzer_factory, windows):
-    segs = analyzer_factory(windows).segments()
-    assert [s.motion for s in segs] == [windows[0].motion, "unknown", windows[2].motion]
-
-
-def test_a_one_shot_motion_starts_inside_its_first_window(analyzer_factory):
-    """A fall begins a quarter into the earliest window that shows it (its first frames
-    are the walk before, which the recency-weighted template barely sees); a walk,
-    which the library loops, keeps its start."""
-    windows = [w(0, 39, "walk", 0.3), w(30, 69, "fall", 0.2), w(60, 99, "walk", 0.4)]
-    segs = analyzer_factory(windows, onset_fraction=0.25).segments()
-    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
-        [("walk", 0, 39), ("fall", 40, 69), ("walk", 70, 99)]
-    # Never shorter than a motion can be (0.6 s: 6 frames at 10 fps).
-    segs = analyzer_factory([w(0, 59, "walk", 0.3), w(50, 59, "fall", 0.2, margin=2.0),
-                             w(60, 99, "walk", 0.3)], onset_fraction=0.9).segments()
-    assert [(s.motion, s.start_frame, s.end_frame) for s in segs] == \
-        [("walk", 0, 53), ("fall", 54, 59), ("walk", 60, 99)]
-    # An unknown run keeps its frames.
-    unknown = WindowMatch(30, 69, "unknown", 0.9, False, (0.0, 0.0), (("fall", 0.9),),
-                          margin=0.5)
-    windows = [w(0, 39, "walk", 0.3), unknown, w(60, 99, "walk", 0.4)]
-
-    def spans(fraction):
-        return [(s.motion, s.start_frame, s.end_frame)
-                for s in analyzer_factory(windows, onset_fraction=fraction).segments()]
-    assert spans(0.25) == spans(0.0) == [("walk", 0, 39), ("unknown", 40, 59), ("walk", 60, 99)]
