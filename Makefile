@@ -45,6 +45,10 @@ demo: setup
 	./eigenmotion demo
 	./eigenmotion build --out build/demo/library.sqlite
 	./eigenmotion info build/demo/library.sqlite
+	$(PY) -m tools.demo_footage build/demo/footage.avi --motion fall
+	./eigenmotion capture build/demo/footage.avi --db build/demo/library.sqlite \
+		--plate build/demo/footage.plate.png --open assets/eigenmotion_avatar.blend \
+		--armature EM_Avatar --blend build/demo/captured.blend --json build/demo/captured.json
 
 # Every benchmark prints its table and keeps it in build/bench/<name>.txt (Blender's own
 # log lines left out); `make bench` then pastes them all into docs/benchmarks.md.
