@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-footage default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
 
 setup: $(STAMP)
 
@@ -55,7 +55,7 @@ demo: setup
 BENCH_OUT := build/bench
 BENCH_LOG := grep --line-buffered -Ev '^([0-9]{2}:[0-9]{2}\.[0-9]{3} |EGL Error)' | tee
 
-bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-footage
+bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage
 	$(PY) -m tools.paste_bench
 
 bench-index: setup
@@ -89,6 +89,13 @@ bench-capture-synthetic: setup
 	@mkdir -p $(BENCH_OUT)
 	set -o pipefail; $(PY) -u -m bench.capture_synthetic 2>&1 | \
 		$(BENCH_LOG) $(BENCH_OUT)/capture-synthetic.txt
+
+# Blender-rendered real mocap; renders are cached in build/rendered (first run: minutes).
+bench-capture-rendered: default-db
+	@mkdir -p $(BENCH_OUT)
+	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.capture_rendered 2>&1 | \
+		grep --line-buffered -Ev 'zero length node|parsing bvh|importing to blender|^Fra:|Saved: |^ Time: |\| INFO: |^[0-9.]*$$' | \
+		$(BENCH_LOG) $(BENCH_OUT)/capture-rendered.txt
 
 bench-footage: default-db
 	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.footage_entries 2>&1 | \

@@ -7,6 +7,7 @@ from conftest import SHARED_DATA
 
 from eigenmotion.core import InputError
 from eigenmotion.core.footage.silhouettes import silhouettes
+from eigenmotion.core.footage.video import sample_frames
 
 LE2I = SHARED_DATA / "le2i"
 
@@ -172,7 +173,7 @@ def test_a_whole_frame_change_is_an_event_not_a_person(tmp_path):
 def test_a_small_person_in_high_resolution_footage_is_worked_at_more_pixels(tmp_path):
     """1280×720, a person 60 pixels tall: at the default 160-pixel working width they
     would be under 8 pixels, too small to be found at all; the working width is
-    raised until they are at least 24 pixels tall."""
+    raised until they are at least 24 pixels tall, with or without a clean plate."""
     rng = np.random.default_rng(3)
     wall = cv2.resize(rng.integers(90, 220, (45, 80, 3)).astype(np.uint8), (1280, 720),
                       interpolation=cv2.INTER_NEAREST)
@@ -183,12 +184,32 @@ def test_a_small_person_in_high_resolution_footage_is_worked_at_more_pixels(tmp_
         cv2.rectangle(frame, (x, 500), (x + 18, 560), (25, 25, 25), -1)
         frames.append(frame)
     video = write_video(tmp_path / "hd.avi", frames)
-    masks = dict(silhouettes(str(video)))
-    assert masks[30].shape[1] >= 480
-    rows = np.flatnonzero(masks[30].any(axis=1))
-    assert rows.size and rows[-1] - rows[0] + 1 >= 20
-    assert all(m.shape == masks[0].shape for m in masks.values())
+    # The same rule with the running background and with a clean plate.
+    for plate in (None, wall):
+        masks = dict(silhouettes(str(video), plate=plate))
+        assert masks[30].shape[1] >= 480
+        rows = np.flatnonzero(masks[30].any(axis=1))
+        assert rows.size and rows[-1] - rows[0] + 1 >= 20
+        assert all(m.shape == masks[0].shape for m in masks.values())
     # Footage where the person is big enough keeps the default width.
     assert next(silhouettes(str(write_video(tmp_path / "sd.avi", [person(room(), 20 + t)
                                                                   for t in range(40)]))))[1] \
         .shape[1] == 160
+
+
+def test_sample_frames_reads_frames_spread_over_the_range(tmp_path):
+    """Seeking, not decoding everything: frame k of the clip is drawn with k pixels lit."""
+    frames = []
+    for k in range(50):
+        frame = np.zeros((24, 64, 3), np.uint8)
+        frame[:, :k] = 255
+        frames.append(frame)
+    video = write_video(tmp_path / "count.avi", frames)
+    folder = tmp_path / "seq"
+    folder.mkdir()
+    for k, frame in enumerate(frames):
+        cv2.imwrite(str(folder / f"{k:03d}.png"), frame)
+    for source in (video, folder):
+        got = sample_frames(source, 10, 40, 4)
+        lit = [int(round((f[12, :, 0] > 127).sum())) for f in got]
+        assert lit == [10, 20, 30, 40], source

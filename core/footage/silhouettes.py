@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
-from .video import iter_frames, open_footage
+from .video import iter_frames, open_footage, sample_frames
 
 __all__ = ["RunningPlate", "SilhouetteExtractor", "silhouettes"]
 
@@ -143,7 +143,11 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
     """
     info = open_footage(path)
     if plate is not None:
-        ex = SilhouetteExtractor(_work(np.asarray(plate, dtype=np.uint8), width))
+        plate = np.asarray(plate, dtype=np.uint8)
+        last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
+        wider = _working_width(path, start, last, [], None, width, person_pixels, info.width,
+                               clean_plate=plate)
+        ex = SilhouetteExtractor(_work(plate, wider), min_area=MIN_AREA * (width / wider) ** 2)
         for i, frame in iter_frames(path, start, end):
             yield i, ex(frame)
         return
@@ -197,20 +201,23 @@ def _person_height(samples, plate=None, min_area=MIN_AREA, n=12):
     return float(np.median(heights)) if heights else 0.0
 
 
-def _working_width(path, start, end, samples, plate, width, person_pixels, native):
+def _working_width(path, start, end, samples, plate, width, person_pixels, native,
+                   clean_plate=None):
     """The working width at which the person is ``person_pixels`` tall (at least
-    ``width``, at most ``native``). Measured on ``samples`` at ``width``; when the
-    person is too small to be found there, on a dozen frames at up to four times it."""
+    ``width``, at most ``native``). Measured on ``samples`` at ``width`` against
+    ``plate`` (their running background); when there are none, or the person is too
+    small to be found in them, on a dozen frames read by seeking at up to four times
+    it, against ``clean_plate`` (the user's, any size) or the frames' median."""
     if native <= width:
         return width
-    height = _person_height(samples, plate)
+    height = _person_height(samples, plate) if samples else 0.0
     if height == 0.0:
         probe = min(native, 4 * width)
-        every = max(1, (end - start + 1) // 12)
-        frames = [_work(f, probe) for _, f in iter_frames(path, start, end, every)][:12]
+        frames = [_work(f, probe) for f in sample_frames(path, start, end, 12)]
+        against = None if clean_plate is None else _work(clean_plate, probe)
         # The smallest blob keeps its size in pixels at the probe's resolution.
-        height = _person_height(frames, min_area=MIN_AREA * (width / probe) ** 2) * width / probe \
-            if len(frames) > 1 else 0.0
+        height = _person_height(frames, against, MIN_AREA * (width / probe) ** 2) \
+            * width / probe if len(frames) > 1 else 0.0
         if height == 0.0:
             return width
     if height >= person_pixels:

@@ -9,10 +9,11 @@ import pathlib
 from dataclasses import dataclass
 
 import cv2
+import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["FootageInfo", "open_footage", "iter_frames", "read_plate"]
+__all__ = ["FootageInfo", "open_footage", "iter_frames", "sample_frames", "read_plate"]
 
 _IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".exr", ".webp"}
 
@@ -104,6 +105,29 @@ def iter_frames(path, start=0, end=None, every=1):
             i += 1
     finally:
         cap.release()
+
+
+def sample_frames(path, start, end, n):
+    """Up to ``n`` BGR frames spread evenly over ``start``..``end`` (inclusive), read by
+    seeking: a look at the footage that does not cost decoding all of it. A video whose
+    container cannot seek gives what it can (possibly fewer frames)."""
+    path = pathlib.Path(path)
+    wanted = np.unique(np.linspace(start, end, max(1, int(n))).round().astype(int))
+    if path.is_dir():
+        files = _sequence_files(path)
+        return [img for k in wanted if k < len(files)
+                for img in [cv2.imread(str(files[k]), cv2.IMREAD_COLOR)] if img is not None]
+    cap = cv2.VideoCapture(str(path))
+    frames = []
+    try:
+        for k in wanted:
+            if cap.set(cv2.CAP_PROP_POS_FRAMES, int(k)):
+                ok, frame = cap.read()
+                if ok:
+                    frames.append(frame)
+    finally:
+        cap.release()
+    return frames
 
 
 def read_plate(path, shown=None):
