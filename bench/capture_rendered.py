@@ -9,14 +9,17 @@ in generated rooms (textured walls, furniture hiding the legs in one clip of
 four, camera 1–3 m high, 18–35 mm lenses, 320×240 to 1280×720, exposure and
 colour drift, sensor noise): see ``tools/rendered_footage.py``. Motions the
 default database lacks (Bandai raising hands, LAFAN1 crouching) are the
-held-out set. Every clip is captured with the default database twice: with
+held-out set; two minutes of LAFAN1's mixed everyday actions and CMU's
+playground take (climb, sit, lower to the ground) are daily life, where any
+fall is a false alarm. Every clip is captured with the default database twice: with
 the rendered clean plate, and with none (the running background alone).
 
 Columns: top-1 per motion (the motion covering most of the labelled frames:
 the whole clip, or a LAFAN1 fall from its onset to the ground ± 0.5 s);
 ROC AUC of the answer's distance over its threshold, known against held-out
 clips; fall onset error (first frame of the fall segment − labelled onset);
-fall segments in clips without a fall, per hour of that footage; and the
+fall segments in clips without a fall (daily life included), per hour of
+that footage; and the
 capture frame rate over the decode-only frame rate at each resolution.
 Renders are cached under ``build/rendered`` (first run: a few minutes).
 
@@ -47,30 +50,38 @@ LEAD = 45   # frames of the take kept before a fall's onset and after it lands
 
 
 def clips():
-    """(label, BVH spec, labelled (first, last) 0-based frames or None, held out)."""
+    """(label, BVH spec, labelled (first, last) 0-based frames or None, role): role
+    "known" (the database has the motion), "held out" (it does not) or "daily" (long
+    takes of everyday movement, for false falls only)."""
     out = []
     styles = ("normal", "elderly", "exhausted")
     for motion, name, span in (("walk", "walk", ":1-150"), ("run", "run", ""),
                                ("wave_one_hand", "wave-right-hand", ""),
                                ("wave_both_hands", "wave-both-hands", "")):
-        out += [(motion, f"{motion}={MOCAP / BANDAI.format(name, s)}{span}", None, False)
+        out += [(motion, f"{motion}={MOCAP / BANDAI.format(name, s)}{span}", None, "known")
                 for s in styles]
-    out.append(("walk", f"walk={MOCAP / BANDAI.format('walk-turn-left', 'normal')}", None, False))
+    out.append(("walk", f"walk={MOCAP / BANDAI.format('walk-turn-left', 'normal')}", None,
+                "known"))
     for take, onset, ground in FALLS:
         a, b = onset - LEAD + 1, ground + LEAD + 1          # the file numbers frames from 1
         out.append(("fall", f"fall={MOCAP / 'lafan1' / take}.bvh:{a}-{b}",
-                    (LEAD, LEAD + ground - onset), False))
-    out += [("pick_up", f"pick_up={MOCAP / 'seed' / n}.bvh", None, False)
+                    (LEAD, LEAD + ground - onset), "known"))
+    out += [("pick_up", f"pick_up={MOCAP / 'seed' / n}.bvh", None, "known")
             for n in ("item_pick_up_standing_R_001__A410",
                       "small_light_one_hand_pick_up_front_low_002__A507")]
-    out.append(("pick_up", f"pick_up={MOCAP / 'cmu_iclone' / '002_06.bvh'}:1-300", None, False))
-    out += [("jump", f"jump={MOCAP / p}", None, False)
+    out.append(("pick_up", f"pick_up={MOCAP / 'cmu_iclone' / '002_06.bvh'}:1-300", None, "known"))
+    out += [("jump", f"jump={MOCAP / p}", None, "known")
             for p in ("cmu_iclone/002_04.bvh", "seed/high_jump_R_001__A277.bvh")]
-    out += [("raise_hands", f"raise={MOCAP / BANDAI.format(n, s)}", None, True)
+    out += [("raise_hands", f"raise={MOCAP / BANDAI.format(n, s)}", None, "held out")
             for n, s in (("raise-up-both-hands", "normal"), ("raise-up-both-hands", "elderly"),
                          ("raise-up-right-hand", "normal"))]
-    out += [("crouch", f"crouch={MOCAP / 'lafan1' / 'multipleActions1_subject1.bvh'}:{a}-{b}",
-             None, True) for a, b in ((136, 305), (405, 524))]
+    multiple = MOCAP / "lafan1" / "multipleActions1_subject1.bvh"
+    out += [("crouch", f"crouch={multiple}:{a}-{b}", None, "held out")
+            for a, b in ((136, 305), (405, 524))]
+    # Two minutes of LAFAN1's mixed everyday actions and CMU's playground take.
+    out += [("daily", f"daily={multiple}:{a}-{a + 899}", None, "daily")
+            for a in (1, 901, 1801, 2701)]
+    out.append(("daily", f"daily={MOCAP / 'cmu_iclone' / '001_08.bvh'}", None, "daily"))
     return out
 
 
@@ -90,12 +101,11 @@ def run(db_path, limit=None):
     from tools.rendered_footage import Room, footage
 
     results = []
-    for k, (label, spec, truth, held_out) in enumerate(clips()[:limit]):
+    for k, (label, spec, truth, role) in enumerate(clips()[:limit]):
         room = Room.drawn(k)
         video, plate_path, n = footage(spec, AVATARS / CHARACTERS[k % len(CHARACTERS)], room)
         first, last = truth or (0, n - 1)
-        row = {"label": label, "held_out": held_out, "frames": n, "room": room,
-               "truth": truth}
+        row = {"label": label, "role": role, "frames": n, "room": room, "truth": truth}
         for scheme, plate in (("plate", cv2.imread(str(plate_path))), ("no plate", None)):
             t0 = time.perf_counter()
             _, segments, _ = capture_video(str(video), db_path, plate=plate)
@@ -126,7 +136,12 @@ def print_tables(results):
     print(f"{'motion':<16} {'clips':>5} {'top-1 plate':>11} {'no plate':>9}")
     for label in dict.fromkeys(r["label"] for r in results):
         rs = [r for r in results if r["label"] == label]
-        if rs[0]["held_out"]:
+        if rs[0]["role"] == "daily":
+            answers = sorted({r[s]["answer"] for r in rs for s in ("plate", "no plate")})
+            print(f"{label:<16} {len(rs):>5} {'(daily)':>11} {'':>9}  answers: "
+                  f"{', '.join(answers)}")
+            continue
+        if rs[0]["role"] == "held out":
             unknown = [sum(r[s]["answer"] == "unknown" for r in rs) for s in ("plate", "no plate")]
             print(f"{label:<16} {len(rs):>5} {'(out)':>11} {'':>9}  unknown: "
                   f"{unknown[0]} and {unknown[1]} of {len(rs)}")
@@ -137,8 +152,8 @@ def print_tables(results):
     print(f"{'background':<10} {'top-1':>6} {'AUC':>6} {'fall onset':>10} {'false falls/h':>13}")
     other_hours = sum(r["frames"] for r in results if r["label"] != "fall") / 30.0 / 3600.0
     for scheme in ("plate", "no plate"):
-        known = [r for r in results if not r["held_out"]]
-        out = [r for r in results if r["held_out"]]
+        known = [r for r in results if r["role"] == "known"]
+        out = [r for r in results if r["role"] == "held out"]
         top1 = np.mean([r[scheme]["answer"] == r["label"] for r in known])
         area = auc([r[scheme]["score"] for r in known], [r[scheme]["score"] for r in out]) \
             if out else float("nan")

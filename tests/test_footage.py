@@ -213,3 +213,15 @@ def test_sample_frames_reads_frames_spread_over_the_range(tmp_path):
         got = sample_frames(source, 10, 40, 4)
         lit = [int(round((f[12, :, 0] > 127).sum())) for f in got]
         assert lit == [10, 20, 30, 40], source
+
+
+@pytest.mark.parametrize("wanted, size, width", [
+    (229, (1280, 720), 256),    # 1280 / 5: a whole factor within 1.5x
+    (160, (1280, 720), 160),    # 1280 / 8 already
+    (300, (320, 240), 320),     # the footage's own width
+    (200, (854, 480), 200),     # no whole factor near: the width asked for
+])
+def test_a_raised_width_divides_the_footage_by_a_whole_number(wanted, size, width):
+    from eigenmotion.core.footage.silhouettes import _whole_factor_width
+
+    assert _whole_factor_width(wanted, *size) == width

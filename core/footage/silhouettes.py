@@ -17,6 +17,8 @@ chair moved in a corner, or the ghost of where someone stood, does not take
 over.
 """
 
+import math
+
 import cv2
 import numpy as np
 
@@ -145,8 +147,8 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
     if plate is not None:
         plate = np.asarray(plate, dtype=np.uint8)
         last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
-        wider = _working_width(path, start, last, [], None, width, person_pixels, info.width,
-                               clean_plate=plate)
+        wider = _working_width(path, start, last, [], None, width, person_pixels,
+                               (info.width, info.height), clean_plate=plate)
         ex = SilhouetteExtractor(_work(plate, wider), min_area=MIN_AREA * (width / wider) ** 2)
         for i, frame in iter_frames(path, start, end):
             yield i, ex(frame)
@@ -162,7 +164,7 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
         samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
         running.bootstrap(samples)
         wider = _working_width(path, start, last, samples, running.plate, width, person_pixels,
-                               info.width)
+                               (info.width, info.height))
         if wider > width:  # a small person: decode again at the width that shows them
             min_area = MIN_AREA * (width / wider) ** 2  # the same smallest blob, in pixels
             width = wider
@@ -201,13 +203,16 @@ def _person_height(samples, plate=None, min_area=MIN_AREA, n=12):
     return float(np.median(heights)) if heights else 0.0
 
 
-def _working_width(path, start, end, samples, plate, width, person_pixels, native,
+def _working_width(path, start, end, samples, plate, width, person_pixels, native_size,
                    clean_plate=None):
     """The working width at which the person is ``person_pixels`` tall (at least
     ``width``, at most ``native``). Measured on ``samples`` at ``width`` against
     ``plate`` (their running background); when there are none, or the person is too
     small to be found in them, on a dozen frames read by seeking at up to four times
-    it, against ``clean_plate`` (the user's, any size) or the frames' median."""
+    it, against ``clean_plate`` (the user's, any size) or the frames' median. A raised
+    width is rounded up to the footage's size over a whole number where one is near
+    (:func:`_whole_factor_width`)."""
+    native = native_size[0]
     if native <= width:
         return width
     height = _person_height(samples, plate) if samples else 0.0
@@ -222,7 +227,19 @@ def _working_width(path, start, end, samples, plate, width, person_pixels, nativ
             return width
     if height >= person_pixels:
         return width
-    return int(min(native, round(width * person_pixels / height)))
+    return _whole_factor_width(int(min(native, round(width * person_pixels / height))),
+                               *native_size)
+
+
+def _whole_factor_width(wanted, native_width, native_height):
+    """``wanted``, or the smallest width up to 1.5× it that divides the footage by a
+    whole number in both directions: area resampling by a whole factor takes a third
+    of the time of any other factor (0.8 against 2.4 ms a 1280×720 frame), more than
+    decoding the frame."""
+    common = math.gcd(int(native_width), int(native_height))
+    fits = [native_width // k for k in range(1, common + 1)
+            if common % k == 0 and wanted <= native_width // k <= 1.5 * wanted]
+    return min(fits) if fits else wanted
 
 
 class SilhouetteExtractor:
