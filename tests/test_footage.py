@@ -225,3 +225,22 @@ def test_a_raised_width_divides_the_footage_by_a_whole_number(wanted, size, widt
     from eigenmotion.core.footage.silhouettes import _whole_factor_width
 
     assert _whole_factor_width(wanted, *size) == width
+
+
+def test_a_tiny_blob_is_not_a_person(tmp_path):
+    """A 3x3 speck moving over the room (an insect, a reflection: 0.05 % of the frame,
+    under the smallest person, 0.2 %) gives no silhouette; beside a person, the person
+    is the silhouette."""
+    def speck(frame, t):
+        out = frame.copy()
+        cv2.rectangle(out, (100 + t % 40, 20), (102 + t % 40, 22), (10, 10, 10), -1)
+        return out
+
+    alone = write_video(tmp_path / "speck.avi", [speck(room(), t) for t in range(60)])
+    assert not any(m.any() for _, m in silhouettes(str(alone)))
+    both = write_video(tmp_path / "both.avi",
+                       [speck(person(room(), 10 + t // 2), t) for t in range(60)])
+    masks = dict(silhouettes(str(both)))
+    assert all(not m[15:25, 95:150].any() for m in masks.values())
+    assert np.median([(masks[t] > 0)[45:95, 10 + t // 2 + 2:10 + t // 2 + 12].mean()
+                      for t in range(30, 60)]) > 0.8
