@@ -17,6 +17,7 @@ chair moved in a corner, or the ghost of where someone stood, does not take
 over.
 """
 
+import itertools
 import math
 
 import cv2
@@ -145,13 +146,8 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
     """
     info = open_footage(path)
     if plate is not None:
-        plate = np.asarray(plate, dtype=np.uint8)
-        last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
-        wider = _working_width(path, start, last, [], None, width, person_pixels,
-                               (info.width, info.height), clean_plate=plate)
-        ex = SilhouetteExtractor(_work(plate, wider), min_area=MIN_AREA * (width / wider) ** 2)
-        for i, frame in iter_frames(path, start, end):
-            yield i, ex(frame)
+        yield from _against_plate(path, start, end, np.asarray(plate, dtype=np.uint8), width,
+                                  person_pixels, info)
         return
     if bootstrap not in ("clip", "head"):
         raise InputError(f"bootstrap must be 'clip' or 'head', got {bootstrap!r}")
@@ -187,6 +183,37 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
             running.reseed(small)
             ex.set_plate(running.plate)
         yield i, mask
+
+
+def _against_plate(path, start, end, plate, width, person_pixels, info, lead_seconds=2.0):
+    """Silhouettes against a clean plate, at the working width the person's size asks for.
+
+    The person is measured on the first ``lead_seconds`` of frames, kept at up to four
+    times ``width`` and then worked like the rest, so that footage is decoded once; only
+    when nobody shows in them is the width measured on a dozen frames read by seeking.
+    """
+    frames = iter_frames(path, start, end)
+    wider = width
+    lead = []
+    if info.width > width:
+        probe = min(info.width, 4 * width)
+        for i, frame in frames:
+            lead.append((i, _work(frame, probe)))
+            if len(lead) >= max(2, int(lead_seconds * info.fps)):
+                break
+        height = _person_height([f for _, f in lead], _work(plate, probe),
+                                MIN_AREA * (width / probe) ** 2) * width / probe
+        if height == 0.0:   # nobody in the first seconds: look over the whole range
+            last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
+            wider = _working_width(path, start, last, [], None, width, person_pixels,
+                                   (info.width, info.height), clean_plate=plate)
+        elif height < person_pixels:
+            wider = _whole_factor_width(
+                int(min(info.width, round(width * person_pixels / height))), info.width,
+                info.height)
+    ex = SilhouetteExtractor(_work(plate, wider), min_area=MIN_AREA * (width / wider) ** 2)
+    for i, frame in itertools.chain(lead, frames):
+        yield i, ex(frame)
 
 
 def _person_height(samples, plate=None, min_area=MIN_AREA, n=12):
