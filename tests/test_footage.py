@@ -191,6 +191,13 @@ def test_a_small_person_in_high_resolution_footage_is_worked_at_more_pixels(tmp_
         rows = np.flatnonzero(masks[30].any(axis=1))
         assert rows.size and rows[-1] - rows[0] + 1 >= 20
         assert all(m.shape == masks[0].shape for m in masks.values())
+    # With a plate, a person who walks in after the first two seconds is measured on
+    # frames read by seeking over the whole clip instead.
+    late = write_video(tmp_path / "late.avi", [wall.copy() for _ in range(60)] + frames)
+    masks = dict(silhouettes(str(late), plate=wall))
+    assert masks[90].shape[1] >= 480 and not masks[10].any()
+    rows = np.flatnonzero(masks[90].any(axis=1))
+    assert rows.size and rows[-1] - rows[0] + 1 >= 20
     # Footage where the person is big enough keeps the default width.
     assert next(silhouettes(str(write_video(tmp_path / "sd.avi", [person(room(), 20 + t)
                                                                   for t in range(40)]))))[1] \
