@@ -32,9 +32,16 @@ def auc(positive, negative):
 
 
 def _answer(segments, first, last):
-    """(motion covering most moving frames, its best distance over threshold)."""
+    """(motion covering most moving frames, its best distance over threshold).
+
+    ``still`` answers only when nothing else covers a frame: a one-shot motion's
+    segment ends where the motion stops moving and its final pose, held, is
+    ``still`` (the library fall's last 1.6 s lie on the floor).
+    """
     cover = {}
-    for s in segments:
+    moving = [s for s in segments if s.motion != "still"
+              and min(s.end_frame, last) >= max(s.start_frame, first)]
+    for s in moving or segments:
         overlap = max(0, min(s.end_frame, last) - max(s.start_frame, first) + 1)
         if overlap:
             cover.setdefault(s.motion, [0, np.inf])

@@ -38,15 +38,16 @@ def spans(segments):
 
 
 def test_segments_cover_every_frame_in_order(analyzer_factory):
-    """A fall begins a quarter into the earliest window that shows it (its first frames
-    are the walk before, which the recency-weighted template barely sees); a walk, which
-    the library loops, speaks for all of its window."""
-    an = analyzer_factory([w(0, 39, "walk", 0.3), w(30, 69, "fall", 0.2), w(60, 99, "walk", 0.4)])
+    """A one-shot motion (a squat) begins a quarter into the earliest window that shows it
+    (its first frames are the walk before, which the recency-weighted template barely
+    sees); a walk, which the library loops, speaks for all of its window."""
+    an = analyzer_factory([w(0, 39, "walk", 0.3), w(30, 69, "squat", 0.2, runner_up="bend"),
+                           w(60, 99, "walk", 0.4)])
     segs = an.segments()
     assert segs[0].start_frame == 0 and segs[-1].end_frame == 99
     for a, b in zip(segs, segs[1:]):
         assert b.start_frame == a.end_frame + 1 and a.motion != b.motion
-    assert spans(segs) == [("walk", 0, 39), ("fall", 40, 69), ("walk", 70, 99)]
+    assert spans(segs) == [("walk", 0, 39), ("squat", 40, 69), ("walk", 70, 99)]
     assert segs[1].distance == 0.2
 
 
@@ -54,9 +55,9 @@ def test_the_most_confident_window_labels_a_frame(analyzer_factory):
     # A long window over walking and the fall is nearer to walk (0.30) than the short one
     # over the fall alone is to fall (0.45), but fall beats its runner-up by more.
     an = analyzer_factory([w(0, 99, "walk", 0.30, margin=0.02),
-                           w(40, 79, "fall", 0.45, margin=0.20, runner_up="walk")])
+                           w(40, 79, "squat", 0.45, margin=0.20, runner_up="walk")])
     segs = an.segments()
-    assert spans(segs) == [("walk", 0, 49), ("fall", 50, 79), ("walk", 80, 99)]
+    assert spans(segs) == [("walk", 0, 49), ("squat", 50, 79), ("walk", 80, 99)]
     assert [s.distance for s in segs] == [0.30, 0.45, 0.30]
 
 
@@ -78,15 +79,31 @@ def test_still_only_where_no_window_saw_motion(analyzer_factory):
 
 
 def test_a_one_shot_motion_lasts_no_longer_than_it_can(analyzer_factory):
-    """The synthetic database's falls last 20 frames at 24 fps (0.83 s): with max_stretch
-    2 a fall segment lasts at most 1.67 s, 16 frames at 10 fps, and what follows is
-    still (lying), not more fall."""
+    """The synthetic database's squats last 20 frames at 24 fps (0.83 s): with
+    max_stretch 2 a squat segment lasts at most 1.67 s, 16 frames at 10 fps, and what
+    follows is still, not more squat."""
     still = [WindowMatch(s, s + 19, "still", 0.0, True, None, ()) for s in range(40, 81, 10)]
-    windows = [w(0, 39, "walk", 0.3), w(20, 49, "fall", 0.2, margin=0.9)] + still
+    windows = [w(0, 39, "walk", 0.3), w(20, 49, "squat", 0.2, margin=0.9, runner_up="bend")] + still
     assert spans(analyzer_factory(windows).segments()) == \
-        [("walk", 0, 26), ("fall", 27, 49), ("still", 50, 99)]
+        [("walk", 0, 26), ("squat", 27, 49), ("still", 50, 99)]
     assert spans(analyzer_factory(windows, max_stretch=2.0).segments()) == \
-        [("walk", 0, 33), ("fall", 34, 49), ("still", 50, 99)]
+        [("walk", 0, 33), ("squat", 34, 49), ("still", 50, 99)]
+
+
+def test_a_library_fall_is_followed_by_lying_still(analyzer_factory):
+    """The library's fall moves for about a second and then lies still: a fall segment
+    the windows carry on for 3 s is a fall for that second (11 frames at 10 fps), then
+    ``still``, the final pose held. Motions the library lacks (a squat here) keep the
+    windows' span."""
+    from eigenmotion.core.avatar.motion_library import active_span
+
+    start, end = active_span("fall")
+    assert 0.0 <= start < 0.3 and 0.9 < end - start < 1.3   # of the clip's 2.8 s
+    keep = int(round((end - start) * 10))
+    segs = analyzer_factory([w(0, 39, "walk", 0.3), w(30, 99, "fall", 0.2)]).segments()
+    # (The fall starts a quarter into its 70-frame window: frame 47.)
+    assert spans(segs) == [("walk", 0, 46), ("fall", 47, 46 + keep), ("still", 47 + keep, 99)]
+    assert active_span("squat") is None
 
 
 def test_streaming_feed_checks(analyzer_factory, synthetic_db_inputs):

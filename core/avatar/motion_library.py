@@ -10,6 +10,7 @@ the stance foot fixed on the floor; every other motion keeps planted feet
 where they are, so the hips move only as the legs dictate.
 """
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +19,8 @@ from ..errors import InputError
 from . import rig
 from .posing import compose, flat_foot_ankle, interpolate_keys, solve_root
 
-__all__ = ["FPS", "ACTION_PREFIX", "MOTION_IDS", "MotionSpec", "MotionClip", "build_clip", "motion_spec"]
+__all__ = ["FPS", "ACTION_PREFIX", "MOTION_IDS", "MotionSpec", "MotionClip", "build_clip", "motion_spec",
+           "active_span", "active_part"]
 
 FPS = 30.0
 ACTION_PREFIX = "EM_"  # the library's 3D actions are EM_<motion id>
@@ -333,3 +335,33 @@ def build_clip(motion_id, fps=FPS):
     deltas = compose(d)
     root = solve_root(deltas, d, ground=spec.ground, plant=plant, lift=lift)
     return MotionClip(spec, deltas, root, fps)
+
+
+@functools.cache
+def active_span(motion_id):
+    """(start, end) in seconds of the part of a library clip that moves, or None.
+
+    The span holding the central 90 % of the clip's joint rotation change: a
+    fall moves in its first 1.2 of 2.8 seconds and then lies still. Capture
+    keeps a one-shot motion's segment to this long at its natural speed, the
+    rest holding the final pose (``still``), and keying plays this part over
+    the segment. None for motions the library does not have (user actions,
+    footage entries), whose whole clip is the motion.
+    """
+    if motion_id not in SPECS:
+        return None
+    clip = build_clip(motion_id)
+    change = np.linalg.norm(np.diff(clip.deltas, axis=0).reshape(clip.n_frames - 1, -1), axis=1)
+    cumulative = np.cumsum(change) / max(float(change.sum()), 1e-12)
+    first = int(np.searchsorted(cumulative, 0.05))
+    last = int(np.searchsorted(cumulative, 0.95)) + 1   # change j leads to frame j + 1
+    return first / clip.fps, min(last, clip.n_frames - 1) / clip.fps
+
+
+def active_part(clip):
+    """A one-shot library clip cut to its :func:`active_span`; any other clip unchanged."""
+    span = None if clip.spec.loops else active_span(clip.spec.id)
+    if span is None:
+        return clip
+    a, b = (int(round(t * clip.fps)) for t in span)
+    return MotionClip(clip.spec, clip.deltas[a:b + 1], clip.root[a:b + 1], clip.fps)

@@ -15,10 +15,11 @@ themselves come from :mod:`.windows`, the one cutter shared with footage
 entries.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..avatar.motion_library import active_span, loops
 from ..errors import InputError
 from ..method.matcher import STILL, UNKNOWN, Matcher
 from ..params import CaptureParams
@@ -185,11 +186,27 @@ class CaptureAnalyzer:
                                   self.switch_seconds * self.fps)
         segments = []
         for d in decoded:
-            seg = self._segment(self._costs.labels[d.label], d.start, d.end)
-            if segments and segments[-1].motion == seg.motion in (UNKNOWN, STILL):
-                seg = _joined(segments.pop(), seg)
-            segments.append(seg)
+            for seg in self._held(self._segment(self._costs.labels[d.label], d.start, d.end)):
+                if segments and segments[-1].motion == seg.motion in (UNKNOWN, STILL):
+                    seg = _joined(segments.pop(), seg)
+                segments.append(seg)
         return segments
+
+    def _held(self, seg):
+        """An accepted one-shot library motion's segment, cut to how long the motion
+        moves at its natural speed (:func:`~..avatar.motion_library.active_span`, at
+        least ``min_segment``), then ``still``: the final pose held, so a fall is
+        followed by lying, not a long fall. The windows of the lying still match the
+        fall (the library's fall ends lying), so the decoded segment runs on."""
+        span = None if loops(seg.motion) or not seg.accepted else active_span(seg.motion)
+        if span is None:
+            return [seg]
+        keep = max(self.min_segment, int(round((span[1] - span[0]) * self.fps)))
+        if seg.end_frame - seg.start_frame + 1 <= keep:
+            return [seg]
+        cut = seg.start_frame + keep
+        return [replace(seg, end_frame=cut - 1),
+                Segment(STILL, cut, seg.end_frame, 0.0, self.matcher.threshold_, True, None, ())]
 
     def _segment(self, label, a, b):
         """The segment of frames ``a``..``b`` (0-based from the first fed) decoded as

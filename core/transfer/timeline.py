@@ -1,15 +1,17 @@
 """Segments → one continuous avatar motion over the footage's frames.
 
 Each segment's library clip is time-warped onto the segment's frames (start
-pose on its first frame, end pose on its last); ``still`` and ``unknown``
-segments hold the pose reached so far. The root path is chained so the
+pose on its first frame, end pose on its last) — for a one-shot motion, the
+part of it that moves (:func:`~..avatar.motion_library.active_part`: a fall
+without the lying at its end, which the ``still`` segment after it holds);
+``still`` and ``unknown`` segments hold the pose reached so far. The root path is chained so the
 character carries on from where the previous segment left it.
 """
 
 import numpy as np
 
 from ..avatar import rig
-from ..avatar.motion_library import MOTION_IDS, build_clip
+from ..avatar.motion_library import MOTION_IDS, active_part, build_clip
 from ..errors import InputError
 from ..rotations import continuous_sign, matrix_to_quaternion, quaternion_to_matrix
 
@@ -74,6 +76,7 @@ def bake_segments(segments, n_frames, first_frame=0, clip_for=library_clip):
             continue
         clip = clip_for(seg)
         if clip is not None:
+            clip = active_part(clip)
             d, r = warp_clip(clip.deltas, clip.root, b - a + 1)
             r = r - [r[0, 0], r[0, 1], 0.0] + [carry[0], carry[1], 0.0]
             deltas[a:b + 1], root[a:b + 1] = d, r
