@@ -5,8 +5,8 @@ Every video of ``../shared/data/le2i`` goes through the capture pipeline
 footage. A detected ``fall`` segment overlapping a labelled fall window
 (± 0.5 s) is a hit; any other ``fall`` segment is a false alarm. Also: onset
 error (first frame of the hit segment − labelled start; the mean and the median
-of its size), "fall len" (the hit segment's length over the labelled fall's,
-median), the share of frames answered ``unknown``, what the no-fall clips are
+of its size), the median offset error (last frame of the hit segment − labelled
+end), "fall len" (the hit segment's length over the labelled fall's, median), the share of frames answered ``unknown``, what the no-fall clips are
 called, and the real-time factor from video file to segments. A second
 table runs the same database with its one all-motion threshold instead of
 each motion's own (what databases did before per-motion thresholds).
@@ -39,7 +39,7 @@ def evaluate(rows, db, tolerance_s=0.5, threshold=None):
         seconds = time.perf_counter() - t0
         falls = [s for s in segments if s.motion == "fall"]
         hit = fa = 0
-        onset = stretch = None
+        onset = offset = stretch = None
         if row["label"] == "fall":
             tol = tolerance_s * fps
             a, b = int(row["fall_start_frame"]) - 1 - tol, int(row["fall_end_frame"]) - 1 + tol
@@ -48,6 +48,7 @@ def evaluate(rows, db, tolerance_s=0.5, threshold=None):
             fa = len(falls) - len(hits)
             if hits:
                 onset = hits[0].start_frame - (int(row["fall_start_frame"]) - 1)
+                offset = hits[0].end_frame - (int(row["fall_end_frame"]) - 1)
                 stretch = ((hits[0].end_frame - hits[0].start_frame + 1)
                            / (int(row["fall_end_frame"]) - int(row["fall_start_frame"]) + 1))
         else:
@@ -55,7 +56,8 @@ def evaluate(rows, db, tolerance_s=0.5, threshold=None):
         motions = sorted({s.motion for s in segments})
         unknown = sum(s.end_frame - s.start_frame + 1 for s in segments if s.motion == "unknown")
         out.append({"room": row["room"], "video": row["video"], "label": row["label"],
-                    "hit": hit, "false_alarms": fa, "onset": onset, "stretch": stretch,
+                    "hit": hit, "false_alarms": fa, "onset": onset, "offset": offset,
+                    "stretch": stretch,
                     "frames": doc["frame_count"], "unknown_frames": unknown,
                     "rtf": doc["frame_count"] / fps / seconds, "motions": motions})
     return out
@@ -104,7 +106,7 @@ def print_totals(results, rooms, label="room"):
     w = max(15, len(label))
     print(f"{label:<{w}} {'videos':>6} {'falls':>5} {'TP':>4} {'FP':>4} {'FN':>4} "
           f"{'precision':>9} {'recall':>7} {'F1':>6} {'|onset| fr':>10} {'median':>6} "
-          f"{'fall len':>8} {'unknown':>7} {'RTF':>6}")
+          f"{'|offset|':>8} {'fall len':>8} {'unknown':>7} {'RTF':>6}")
     for room in list(rooms) + ["all"]:
         rs = [r for r in results if room == "all" or r["room"] == room]
         tp, fp, fn, p, rec, f1 = f1_scores(rs)
@@ -112,11 +114,14 @@ def print_totals(results, rooms, label="room"):
         mean_onset = sum(onsets) / len(onsets) if onsets else float("nan")
         median = statistics.median(onsets) if onsets else float("nan")
         rtf = sum(r["rtf"] for r in rs) / len(rs)
+        offsets = [abs(r["offset"]) for r in rs if r["offset"] is not None]
+        offset = statistics.median(offsets) if offsets else float("nan")
         stretches = [r["stretch"] for r in rs if r["stretch"] is not None]
         stretch = statistics.median(stretches) if stretches else float("nan")
         unknown = sum(r["unknown_frames"] for r in rs) / sum(r["frames"] for r in rs)
         print(f"{room:<{w}} {len(rs):>6} {tp + fn:>5} {tp:>4} {fp:>4} {fn:>4} {p:9.3f} {rec:7.3f} "
-              f"{f1:6.3f} {mean_onset:10.1f} {median:6.1f} {stretch:7.2f}× {unknown:7.1%} "
+              f"{f1:6.3f} {mean_onset:10.1f} {median:6.1f} {offset:8.1f} {stretch:7.2f}× "
+              f"{unknown:7.1%} "
               f"{rtf:6.1f}")
 
 
