@@ -6,8 +6,9 @@ footage. A detected ``fall`` segment overlapping a labelled fall window
 (± 0.5 s) is a hit; any other ``fall`` segment is a false alarm. Also: onset
 error (first frame of the hit segment − labelled start; the mean and the median
 of its size), the median offset error (last frame of the hit segment − labelled
-end), "fall len" (the hit segment's length over the labelled fall's, median), the share of frames answered ``unknown``, what the no-fall clips are
-called, and the real-time factor from video file to segments. A second
+end), "fall len" (the hit segment's length over the labelled fall's, median),
+the share of frames answered ``unknown``, what the no-fall clips are called,
+and the real-time factor from video file to segments. A second
 table runs the same database with its one all-motion threshold instead of
 each motion's own (what databases did before per-motion thresholds).
 
