@@ -39,7 +39,8 @@ from tools.package_alias import ROOT
 MOCAP = ROOT.parent / "shared" / "data" / "mocap"
 AVATARS = ROOT.parent / "shared" / "data" / "avatars"
 BANDAI = "bandai_namco/Bandai-Namco-Research-Motiondataset-2/dataset-2_{}_{}_001.bvh"
-# (The Adventurer's accessories are not skinned to the bones capture keys: left out.)
+# (modular_women_Adventurer is left out: keyed the same way, her renders showed a mesh part
+# stretched into a long plank and the torso missing; not investigated yet.)
 CHARACTERS = ("quaternius/modular_men_Casual.glb", "CesiumMan.glb",
               "quaternius/modular_men_Suit.glb")
 # LAFAN1 fall onsets → on the ground, 0-based (motion_index.csv).
