@@ -201,16 +201,13 @@ def _against_plate(path, start, end, plate, width, person_pixels, info, lead_sec
             lead.append((i, _work(frame, probe)))
             if len(lead) >= max(2, int(lead_seconds * info.fps)):
                 break
-        height = _person_height([f for _, f in lead], _work(plate, probe),
-                                MIN_AREA * (width / probe) ** 2) * width / probe
+        height = _probe_height([f for _, f in lead], _work(plate, probe), width) if lead else 0.0
         if height == 0.0:   # nobody in the first seconds: look over the whole range
             last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
             wider = _working_width(path, start, last, [], None, width, person_pixels,
                                    (info.width, info.height), clean_plate=plate)
-        elif height < person_pixels:
-            wider = _whole_factor_width(
-                int(min(info.width, round(width * person_pixels / height))), info.width,
-                info.height)
+        else:
+            wider = _width_for(height, width, person_pixels, (info.width, info.height))
     ex = SilhouetteExtractor(_work(plate, wider), min_area=MIN_AREA * (width / wider) ** 2)
     for i, frame in itertools.chain(lead, frames):
         yield i, ex(frame)
@@ -247,14 +244,27 @@ def _working_width(path, start, end, samples, plate, width, person_pixels, nativ
         probe = min(native, 4 * width)
         frames = [_work(f, probe) for f in sample_frames(path, start, end, 12)]
         against = None if clean_plate is None else _work(clean_plate, probe)
-        # The smallest blob keeps its size in pixels at the probe's resolution.
-        height = _person_height(frames, against, MIN_AREA * (width / probe) ** 2) \
-            * width / probe if len(frames) > 1 else 0.0
+        height = _probe_height(frames, against, width) if len(frames) > 1 else 0.0
         if height == 0.0:
             return width
+    return _width_for(height, width, person_pixels, native_size)
+
+
+def _probe_height(frames, plate, width):
+    """The person's height in pixels at ``width``, measured on ``frames`` (and ``plate``,
+    or their median) at a larger probe resolution; 0 when nobody shows."""
+    probe = frames[0].shape[1]
+    # The smallest blob keeps its size in pixels at the probe's resolution.
+    return _person_height(frames, plate, MIN_AREA * (width / probe) ** 2) * width / probe
+
+
+def _width_for(height, width, person_pixels, native_size):
+    """The working width at which a person ``height`` pixels tall at ``width`` is
+    ``person_pixels`` tall: ``width`` if they already are, at most the footage's own,
+    rounded to a whole factor of it (:func:`_whole_factor_width`)."""
     if height >= person_pixels:
         return width
-    return _whole_factor_width(int(min(native, round(width * person_pixels / height))),
+    return _whole_factor_width(int(min(native_size[0], round(width * person_pixels / height))),
                                *native_size)
 
 
