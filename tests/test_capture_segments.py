@@ -29,7 +29,7 @@ def w(start, end, motion, distance, margin=None, runner_up="squat"):
     ``runner_up``) makes nearer windows more confident."""
     margin = 1.0 - distance if margin is None else margin
     return WindowMatch(start, end, motion, distance, True, (0.0, 0.0),
-                       ((motion, distance), (runner_up, distance + margin)), margin=margin,
+                       ((motion, distance), (runner_up, distance + margin)),
                        nearest=motion)
 
 
@@ -123,7 +123,7 @@ def test_streaming_feed_checks(analyzer_factory, synthetic_db_inputs):
 def unknown(start, end, nearest, distance=0.7):
     """A rejected window whose nearest motion is ``nearest``."""
     return WindowMatch(start, end, "unknown", distance, False, (0.0, 0.0),
-                       ((nearest, distance), ("jump", distance + 0.2)), margin=0.2,
+                       ((nearest, distance), ("jump", distance + 0.2)),
                        nearest=nearest)
 
 

@@ -44,8 +44,6 @@ class WindowMatch:
     candidates: tuple
     entry_id: int = -1
     thumbnail: np.ndarray | None = None
-    margin: float = 0.0
-    threshold: float = 0.0
     nearest: str = ""   # motion of the nearest entry, accepted or not ("" for still)
 
 
@@ -169,7 +167,7 @@ class CaptureAnalyzer:
             picture = thumbnail(w.template, self.template) if self.previews else None
             self.windows.append(WindowMatch(w.start, w.end, m.motion, m.distance, m.accepted,
                                             m.view, m.candidates, m.entry_id, picture,
-                                            m.margin, m.threshold, m.nearest))
+                                            m.nearest))
 
     def segments(self):
         """Ordered, non-overlapping segments covering the frames fed so far."""
