@@ -33,7 +33,7 @@ import time
 import cv2
 import numpy as np
 
-from bench.capture_synthetic import _answer, auc
+from bench.capture_synthetic import answer_of, auc
 from tools.package_alias import ROOT
 
 MOCAP = ROOT.parent / "shared" / "data" / "mocap"
@@ -112,7 +112,7 @@ def run(db_path, limit=None):
             _, segments, _ = capture_video(str(video), db_path, plate=plate)
             seconds = time.perf_counter() - t0
             tol = 15
-            answer, score = _answer(segments, max(0, first - (tol if truth else 0)),
+            answer, score = answer_of(segments, max(0, first - (tol if truth else 0)),
                                     min(n - 1, last + (tol if truth else 0)))
             falls = [s for s in segments if s.motion == "fall"]
             onset = None

@@ -31,7 +31,7 @@ def auc(positive, negative):
                  / (pos.size * neg.size))
 
 
-def _answer(segments, first, last):
+def answer_of(segments, first, last):
     """(motion covering most moving frames, its best distance over threshold).
 
     ``still`` answers only when nothing else covers a frame: a one-shot motion's
@@ -83,7 +83,7 @@ def run(azimuths, elevation, mode="both"):
             for scheme, threshold in (("per motion", None), ("one for all", one_for_all)):
                 _, segments, _ = capture_video(str(video), str(report.path), plate=plate,
                                                threshold=threshold)
-                results[scheme].append((motion, az, *_answer(segments, first, last)))
+                results[scheme].append((motion, az, *answer_of(segments, first, last)))
     return results, report
 
 
