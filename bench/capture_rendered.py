@@ -19,8 +19,9 @@ the whole clip, or a LAFAN1 fall from its onset to the ground ± 0.5 s);
 ROC AUC of the answer's distance over its threshold, known against held-out
 clips; fall onset error (first frame of the fall segment − labelled onset);
 fall segments in clips without a fall (daily life included), per hour of
-that footage; and the
-capture frame rate over the decode-only frame rate at each resolution.
+that footage; the mean IoU of the silhouettes found without a plate against those
+found with it; and the capture frame rate over the decode-only frame rate at each
+resolution.
 Renders are cached under ``build/rendered`` (first run: a few minutes).
 
 Usage: python -m bench.capture_rendered [--db build/demo/library.sqlite] [--limit N]
@@ -96,6 +97,25 @@ def decode_fps(video):
     return n / (time.perf_counter() - t0)
 
 
+def silhouette_overlap(video, plate):
+    """Mean IoU of the silhouettes found without a plate against those found with the
+    rendered clean plate (the reference), over the frames where the reference shows
+    someone: how much of the person the background model alone recovers."""
+    from eigenmotion.core.footage.silhouettes import silhouettes
+
+    reference = dict(silhouettes(str(video), plate=plate))
+    overlaps = []
+    for i, mask in silhouettes(str(video)):
+        ref = reference[i] > 0
+        if not ref.any():
+            continue
+        if mask.shape != ref.shape:
+            mask = cv2.resize(mask, ref.shape[::-1], interpolation=cv2.INTER_NEAREST)
+        found = mask > 0
+        overlaps.append((ref & found).sum() / (ref | found).sum())
+    return float(np.mean(overlaps)) if overlaps else float("nan")
+
+
 def run(db_path, limit=None):
     """One result dict per clip (rendered on first use, then cached)."""
     from eigenmotion.core.footage.service import capture_video
@@ -123,12 +143,13 @@ def run(db_path, limit=None):
                            "false_falls": 0 if label == "fall" else len(falls),
                            "fps": n / seconds}
         row["decode_fps"] = decode_fps(video)
+        row["silhouette_iou"] = silhouette_overlap(video, cv2.imread(str(plate_path)))
         results.append(row)
         print(f"{label:<16} {room.resolution[0]:>4}x{room.resolution[1]:<4} "
               f"h {room.camera_height:.1f} m  {room.lens:4.1f} mm  "
               f"{'furniture' if room.furniture else '         '}  "
-              f"plate: {row['plate']['answer']:<16} no plate: {row['no plate']['answer']}",
-              flush=True)
+              f"plate: {row['plate']['answer']:<16} no plate: {row['no plate']['answer']:<16} "
+              f"IoU {row['silhouette_iou']:.2f}", flush=True)
     return results
 
 
@@ -150,7 +171,9 @@ def print_tables(results):
         top = [np.mean([r[s]["answer"] == label for r in rs]) for s in ("plate", "no plate")]
         print(f"{label:<16} {len(rs):>5} {top[0]:11.2f} {top[1]:9.2f}")
     print()
-    print(f"{'background':<10} {'top-1':>6} {'AUC':>6} {'fall onset':>10} {'false falls/h':>13}")
+    print(f"{'background':<10} {'top-1':>6} {'AUC':>6} {'fall onset':>10} {'false falls/h':>13}"
+          f"   silhouette IoU against the plate's: "
+          f"{np.nanmean([r['silhouette_iou'] for r in results]):.3f} without one")
     other_hours = sum(r["frames"] for r in results if r["label"] != "fall") / 30.0 / 3600.0
     for scheme in ("plate", "no plate"):
         known = [r for r in results if r["role"] == "known"]

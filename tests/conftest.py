@@ -82,8 +82,9 @@ def render_footage(registered):
     """
     from tools.avatar_footage import render_avatar_footage
 
-    def render(motion, path, azimuth=15.0, elevation=15.0):
-        n, (first, _) = render_avatar_footage(motion, path, azimuth, elevation)
+    def render(motion, path, azimuth=15.0, elevation=15.0, **camera):
+        # camera: distance, target (see render_avatar_footage)
+        n, (first, _) = render_avatar_footage(motion, path, azimuth, elevation, **camera)
         return n, first
     return render
 

@@ -20,7 +20,8 @@ from eigenmotion.core.render.raster import ClosedMeshRasteriser
 
 
 def render_avatar_footage(motion, path, azimuth=22.5, elevation=15.0, variant="heavy",
-                          size=(320, 240), still_frames=20, seed=0, distance=6.0, fps=30.0):
+                          size=(320, 240), still_frames=20, seed=0, distance=6.0, fps=30.0,
+                          target=(0.0, -0.3, 0.8)):
     """Write a video of the avatar playing ``motion``; returns (frame count, motion frames).
 
     The person stands still for ``still_frames`` before and after the motion;
@@ -38,7 +39,7 @@ def render_avatar_footage(motion, path, azimuth=22.5, elevation=15.0, variant="h
     _, tris = avatar.mesh_arrays(body.data)
     fast = ClosedMeshRasteriser(tris)
     a, e = np.radians(azimuth), np.radians(elevation)
-    target = np.array([0.0, -0.3, 0.8])
+    target = np.asarray(target, dtype=float)   # what the camera looks at (metres)
     eye = target + distance * np.array([np.sin(a) * np.cos(e), -np.cos(a) * np.cos(e), np.sin(e)])
     cam = PinholeCamera(look_at(eye, target), 30.0, 36.0, 24.0, "AUTO", size)
     rng = np.random.default_rng(seed)

@@ -45,6 +45,7 @@ class WindowMatch:
     entry_id: int = -1
     thumbnail: np.ndarray | None = None
     nearest: str = ""   # motion of the nearest entry, accepted or not ("" for still)
+    cut: bool = False   # the picture cuts the figure off: not matched, "unknown"
 
 
 @dataclass(frozen=True)
@@ -65,9 +66,10 @@ class Segment:
     def to_json(self):
         az, el = self.view if self.view is not None else (0.0, 0.0)
         threshold = self.threshold if np.isfinite(self.threshold) else 1e308
+        distance = self.distance if np.isfinite(self.distance) else 1e308   # nothing matched
         return {
             "motion": self.motion, "start_frame": int(self.start_frame),
-            "end_frame": int(self.end_frame), "distance": float(self.distance),
+            "end_frame": int(self.end_frame), "distance": float(distance),
             "threshold": float(threshold), "accepted": bool(self.accepted),
             "view": {"azimuth_deg": float(az), "elevation_deg": float(el)},
             "candidates": [{"motion": m, "distance": float(d)} for m, d in self.candidates],
@@ -155,11 +157,15 @@ class CaptureAnalyzer:
             self._match(cut)
 
     def _match(self, cut):
-        """Match the windows that end at one frame (still and empty ones are "still")."""
-        moving = [w for w in cut if w.template is not None]
+        """Match the windows that end at one frame (still and empty ones are "still", a
+        figure the picture cuts off is "unknown": :func:`~.windows.cut_by_frame`)."""
+        moving = [w for w in cut if w.template is not None and not w.cut]
         for w in cut:
             if w.template is None:
                 self.windows.append(WindowMatch(w.start, w.end, STILL, 0.0, True, None, ()))
+            elif w.cut:
+                self.windows.append(WindowMatch(w.start, w.end, UNKNOWN, np.inf, False, None,
+                                                (), cut=True))
         if not moving:
             return
         matches = self.matcher.match_many(np.stack([w.template for w in moving]))
@@ -214,8 +220,10 @@ class CaptureAnalyzer:
         window's distance is under the motion's threshold, else the segment is
         ``unknown`` (nearest: that motion)."""
         overlapping = [w for w in self.windows if w.start - self.first <= b
-                       and w.end - self.first >= a and w.motion != STILL]
+                       and w.end - self.first >= a and w.motion != STILL and not w.cut]
         start, end = a + self.first, b + self.first
+        if label == UNKNOWN:   # the picture cuts the figure off: no view to match it with
+            return Segment(UNKNOWN, start, end, np.inf, self.matcher.threshold_, False, None, ())
         if label == STILL or not overlapping:   # no moving window: nothing moved here
             return Segment(STILL, start, end, 0.0, self.matcher.threshold_, True, None, ())
         shown = [w for w in overlapping if w.nearest == label] or overlapping

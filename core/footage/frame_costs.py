@@ -15,7 +15,8 @@ distances from everything: a long window over walking and a fall is near walk
 A frame's score for a label is the best score of the windows covering it,
 its cost the negative (capped at :data:`CAP`). A window that saw no motion
 scores 0 for ``still`` and ``-CAP`` for every motion (a moving window the
-reverse), so ``still`` wins only where no moving window speaks. A one-shot
+reverse), so ``still`` wins only where no moving window speaks; a window whose
+figure the picture cuts off does the same for ``unknown``. A one-shot
 motion's score applies from ``onset_fraction`` into the window on: templates
 weigh a window's later frames more (recency, two phases), so a window matches
 a fall once the fall fills its later part, and its first frames are still
@@ -26,7 +27,7 @@ times its longest database entry; cyclic motions (walk, run) are unbounded.
 import numpy as np
 
 from ..avatar.motion_library import loops
-from ..method.matcher import STILL
+from ..method.matcher import STILL, UNKNOWN
 
 __all__ = ["CAP", "FrameCosts"]
 
@@ -49,7 +50,8 @@ class FrameCosts:
     Attributes
     ----------
     labels : tuple of str
-        The database's motions (sorted), then ``still``.
+        The database's motions (sorted), then ``still``, then ``unknown`` (where a
+        window's figure is cut off by the picture).
     max_frames : ndarray of float64, shape (n_labels,)
         Longest segment per label in frames (``inf``: unbounded).
     """
@@ -61,18 +63,18 @@ class FrameCosts:
             seconds = (e.frame_end - e.frame_start + 1) / e.fps
             longest[e.motion] = max(longest.get(e.motion, 0.0), seconds)
         motions = tuple(sorted(longest))
-        self.labels = motions + (STILL,)
-        self._one_shot = np.array([not loops(m) for m in motions] + [False])
+        self.labels = motions + (STILL, UNKNOWN)
+        self._one_shot = np.array([not loops(m) for m in motions] + [False, False])
         self.max_frames = np.where(
             self._one_shot, max_stretch * np.array([longest.get(m, 0.0) for m in self.labels])
             * fps, np.inf)
 
     def window_scores(self, window):
         """Score vector (n_labels,) float64 of one window (see the module docstring)."""
-        n = len(self.labels) - 1
-        score = np.full(n + 1, -CAP)
-        if window.motion == STILL:
-            score[n] = 0.0
+        n = len(self.labels) - 2   # the motions; then still, then unknown
+        score = np.full(n + 2, -CAP)
+        if window.motion == STILL or window.cut:
+            score[n if window.motion == STILL else n + 1] = 0.0
             return score
         found = dict(window.candidates)
         floor = max(found.values())

@@ -1,90 +1,32 @@
 """Footage → person silhouettes: one static, uncalibrated camera, no markers.
 
-The background is a *running median plate* (see :class:`RunningPlate`),
-started from the median of the first seconds of the clip and updated as the
-video plays, with no frame history kept, so memory does not grow with the
-video's length. A person who moves never settles into it; one who lies still
-after a fall stays visible for several seconds before fading into it. A clean
-background image given by the user replaces it. Each frame is first corrected
-by a per-channel gain fitted on the background (exposure and white balance
-that drift), then compared with the plate in a way that ignores shadows and
-lighting changes (darker or brighter, same chromaticity), and cleaned with
-morphology. A frame in which most of the picture changed is a lighting or
-camera event, never a person: it has no silhouette and the background starts
-again from it. The person is the largest blob, tracked from frame to frame
-(near where they were, and of several blobs the one that moves) so that a
-chair moved in a corner, or the ghost of where someone stood, does not take
-over.
+The background is the median of frames spread over the clip, kept until the
+whole picture changes (a lamp, a bumped camera), from where a *running median*
+(:class:`~.background.RunningPlate`) takes over; for live or very long footage
+the running median starts from the first seconds. No frame history is kept, so
+memory does not grow with the video's length. A person who moves never
+settles into it, and once seen moving is not absorbed while they stop, sit or
+lie after a fall (the running update is held under them). A person who never
+leaves their place is in that median: the people detector finds them and the
+plate is repaired (:func:`~.background.repair_plate`). A clean background image
+given by the user replaces all of this. Each frame is compared with the plate
+by :class:`~.extractor.SilhouetteExtractor` (exposure drift, shadows, lighting
+events, blob tracking). The working resolution is chosen from the person's
+size in pixels, not fixed.
 """
 
 import itertools
 import math
 
-import cv2
 import numpy as np
 
 from ..errors import InputError
-from .video import iter_frames, open_footage, sample_frames
+from .background import PersonDetector, RunningPlate, repair_plate
+from .extractor import MIN_AREA, SilhouetteExtractor
+from .video import iter_frames, open_footage, sample_frames, to_width
 
 __all__ = ["RunningPlate", "SilhouetteExtractor", "silhouettes"]
 
-
-def _work(frame, width):
-    h, w = frame.shape[:2]
-    if w == width:
-        return frame
-    return cv2.resize(frame, (width, int(round(h * width / w))), interpolation=cv2.INTER_AREA)
-
-
-class RunningPlate:
-    """Causal running-median background (the approximate median of McFarlane & Schofield).
-
-    Started from the exact median of look-ahead samples, the plate then moves
-    each pixel one ``step`` towards every new sample: it converges to the
-    median of recent frames at the cost of one comparison per pixel, with no
-    frame history kept at all. A region that changes by ``d`` grey levels is
-    absorbed after about ``d / step`` samples — for a person lying still
-    (a contrast of ~60 levels) about ``60 / 2 × 0.4 s ≈ 12 s``.
-
-    Parameters
-    ----------
-    fps : float
-    sample_seconds : float, default 0.4
-        Time between updates.
-    step : int, default 2
-        Grey levels a pixel moves per update.
-    """
-
-    def __init__(self, fps, sample_seconds=0.4, step=2):
-        self.every = max(1, int(round(sample_seconds * fps)))
-        self.step = int(step)
-        self.plate = None
-
-    def bootstrap(self, frames):
-        """Start from the exact median of look-ahead frames (the first seconds)."""
-        frames = list(frames)
-        if not frames:
-            raise InputError("no frames to start the background from")
-        self.plate = np.median(np.stack(frames), axis=0).astype(np.uint8)
-
-    def update(self, index, frame):
-        """Move the plate towards ``frame`` at sampling instants; returns the plate."""
-        if index % self.every == 0:
-            up = cv2.compare(frame, self.plate, cv2.CMP_GT)
-            down = cv2.compare(frame, self.plate, cv2.CMP_LT)
-            plate = cv2.add(self.plate, cv2.bitwise_and(up, self.step))
-            self.plate = cv2.subtract(plate, cv2.bitwise_and(down, self.step))
-        return self.plate
-
-    def reseed(self, frame):
-        """Start again from ``frame``, after a change of the whole picture. A person in
-        it leaves a ghost once they move; it fades as any change does, and the
-        tracker follows the blob that moves."""
-        self.plate = frame.copy()
-
-
-GAIN_EVERY = 10  # frames between two fits of the exposure gain (0.4 s at 25 fps)
-MIN_AREA = 0.002  # the smallest blob that can be a person, as a share of a 160-pixel-wide frame
 PERSON_PIXELS = 24  # the person's height worked at, at least: half the template's (see silhouettes)
 CACHE_BYTES = 64 * 2 ** 20  # working frames kept between the two passes (~45 s at 160x120)
 
@@ -94,7 +36,7 @@ def _first_pass(path, start, end, width, every, cache_bytes):
     ``cache_bytes``, all working frames, so that a short clip is decoded once."""
     samples, cache, size = [], [], 0
     for i, frame in iter_frames(path, start, end):
-        small = _work(frame, width)
+        small = to_width(frame, width)
         if (i - start) % every == 0:
             samples.append(small)
         if cache is not None:
@@ -124,11 +66,14 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
     plate : ndarray, optional
         Clean background image (any size); replaces the running median.
     bootstrap : {"clip", "head"}, default "clip"
-        Where the running median starts from: the median of
-        ``bootstrap_samples`` frames spread over the whole range (a first
-        pass; a person who sits still at the start but moves later is not
-        baked into the background), or of the first ``bootstrap_seconds``
-        only (one pass, for live or very long footage).
+        The background: the median of ``bootstrap_samples`` frames spread
+        over the whole range (a first pass; a person who sits still at the
+        start but moves later is not baked into it), kept as it is until the
+        whole picture changes — then it runs on from that frame — so a person
+        who sits or lies still is never learnt away; or a running median
+        started from the first ``bootstrap_seconds`` (one pass, for live or
+        very long footage), held under a person who keeps still. Either is
+        repaired where a person never left (:func:`~.background.repair_plate`).
     bootstrap_seconds : float
         Look-ahead of the "head" start.
     bootstrap_samples : int
@@ -151,38 +96,59 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
         return
     if bootstrap not in ("clip", "head"):
         raise InputError(f"bootstrap must be 'clip' or 'head', got {bootstrap!r}")
-    running = RunningPlate(info.fps)
+    running, detector = RunningPlate(info.fps), PersonDetector()
     cache, min_area = None, MIN_AREA
     if bootstrap == "clip":
-        last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
-        every = max(1, (last - start + 1) // max(1, int(bootstrap_samples)))
         boot_end = start - 1  # the running update starts at once
-        samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
-        running.bootstrap(samples)
-        wider = _working_width(path, start, last, samples, running.plate, width, person_pixels,
-                               (info.width, info.height))
-        if wider > width:  # a small person: decode again at the width that shows them
-            min_area = MIN_AREA * (width / wider) ** 2  # the same smallest blob, in pixels
-            width = wider
-            samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
-            running.bootstrap(samples)
+        width, min_area, cache = _clip_start(path, start, end, width, info, running, detector,
+                                             bootstrap_samples, cache_bytes, person_pixels)
     else:
         boot_end = start + int(bootstrap_seconds * info.fps)
         if end is not None:
             boot_end = min(boot_end, end)
-        running.bootstrap([_work(f, width) for _, f in iter_frames(path, start, boot_end,
-                                                                   running.every)])
+        samples = [to_width(f, width) for _, f in iter_frames(path, start, boot_end,
+                                                              running.every)]
+        running.bootstrap(samples)
+        running.plate, _ = repair_plate(running.plate, samples, detector)
     frames = cache if cache is not None else \
-        ((i, _work(f, width)) for i, f in iter_frames(path, start, end))
+        ((i, to_width(f, width)) for i, f in iter_frames(path, start, end))
     ex = SilhouetteExtractor(running.plate, min_area=min_area)
+    # The median of the whole clip is its background: nothing in it is learnt away (a
+    # person who sits or lies still stays in view) until the picture changes as a whole.
+    learning = ex.track_hold = bootstrap == "head"
     for i, small in frames:
-        if i > boot_end:
-            ex.set_plate(running.update(i - start, small))
         mask = ex(small)
         if ex.event:  # the whole picture changed: start the background again from it
             running.reseed(small)
+            running.plate, _ = repair_plate(running.plate, [small], detector, min_area=min_area)
             ex.set_plate(running.plate)
+            learning = ex.track_hold = True
+        elif learning and i > boot_end:  # for the next frame, from this one as the plate sees it
+            ex.set_plate(running.update(i - start, ex.corrected, ex.hold))
         yield i, mask
+
+
+def _clip_start(path, start, end, width, info, running, detector, n_samples, cache_bytes,
+                person_pixels):
+    """Start ``running`` from ``n_samples`` frames spread over the range, repaired where
+    a person never left (:func:`~.background.repair_plate`), at the working width the
+    person's size asks for. Returns (width, smallest blob share, cached frames or None)."""
+    last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
+    every = max(1, (last - start + 1) // max(1, int(n_samples)))
+    samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
+    running.bootstrap(samples)
+    running.plate, _ = repair_plate(running.plate, samples, detector)
+    wider = _working_width(path, start, last, samples, running.plate, width, person_pixels,
+                           (info.width, info.height))
+    if wider <= width:
+        return width, MIN_AREA, cache
+    # A small person: decode again at the width that shows them, with the same
+    # smallest blob in pixels.
+    min_area = MIN_AREA * (width / wider) ** 2
+    samples, cache = _first_pass(path, start, end, wider, every, cache_bytes)
+    running.bootstrap(samples)
+    running.plate, _ = repair_plate(running.plate, samples, detector, min_area=min_area)
+    return wider, min_area, cache
 
 
 def _against_plate(path, start, end, plate, width, person_pixels, info, lead_seconds=2.0):
@@ -198,17 +164,17 @@ def _against_plate(path, start, end, plate, width, person_pixels, info, lead_sec
     if info.width > width:
         probe = min(info.width, 4 * width)
         for i, frame in frames:
-            lead.append((i, _work(frame, probe)))
+            lead.append((i, to_width(frame, probe)))
             if len(lead) >= max(2, int(lead_seconds * info.fps)):
                 break
-        height = _probe_height([f for _, f in lead], _work(plate, probe), width) if lead else 0.0
+        height = _probe_height([f for _, f in lead], to_width(plate, probe), width) if lead else 0.0
         if height == 0.0:   # nobody in the first seconds: look over the whole range
             last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
             wider = _working_width(path, start, last, [], None, width, person_pixels,
                                    (info.width, info.height), clean_plate=plate)
         else:
             wider = _width_for(height, width, person_pixels, (info.width, info.height))
-    ex = SilhouetteExtractor(_work(plate, wider), min_area=MIN_AREA * (width / wider) ** 2)
+    ex = SilhouetteExtractor(to_width(plate, wider), min_area=MIN_AREA * (width / wider) ** 2)
     for i, frame in itertools.chain(lead, frames):
         yield i, ex(frame)
 
@@ -242,8 +208,8 @@ def _working_width(path, start, end, samples, plate, width, person_pixels, nativ
     height = _person_height(samples, plate) if samples else 0.0
     if height == 0.0:
         probe = min(native, 4 * width)
-        frames = [_work(f, probe) for f in sample_frames(path, start, end, 12)]
-        against = None if clean_plate is None else _work(clean_plate, probe)
+        frames = [to_width(f, probe) for f in sample_frames(path, start, end, 12)]
+        against = None if clean_plate is None else to_width(clean_plate, probe)
         height = _probe_height(frames, against, width) if len(frames) > 1 else 0.0
         if height == 0.0:
             return width
@@ -277,153 +243,3 @@ def _whole_factor_width(wanted, native_width, native_height):
     fits = [native_width // k for k in range(1, common + 1)
             if common % k == 0 and wanted <= native_width // k <= 1.5 * wanted]
     return min(fits) if fits else wanted
-
-
-class SilhouetteExtractor:
-    """Background subtraction with shadow suppression, morphology and blob tracking.
-
-    Parameters
-    ----------
-    plate : ndarray of uint8, shape (h, w, 3)
-        Background at the working resolution.
-    threshold : float, default 28
-        Colour distance (0–441) above which a pixel differs from the plate.
-    shadow_ratio : (float, float), default (0.45, 1.8)
-        A pixel whose brightness is this many times the plate's, with the same
-        chromaticity, is a shadow or a lighting change (camera exposure
-        adapting when someone walks in), not the person.
-    chroma_tolerance : float, default 0.035
-        Largest chromaticity difference still counted as shadow.
-    min_area : float, default 0.002
-        Smallest blob, as a fraction of the frame, that can be a person.
-    event_fraction : float, default 0.5
-        A frame in which more than this share of the pixels differs from the
-        plate is a lighting or camera event (a lamp switched, the camera
-        bumped, someone next to the lens), not a person: its silhouette is
-        empty and :attr:`event` is set, so that the caller can re-seed the
-        background. No person seen by a fixed camera covers half its view.
-    compensate_gain : bool, default True
-        Divide out a per-channel gain fitted on the background before
-        differencing: exposure and white balance that drift over a clip move
-        every background pixel by the same factor, a person does not.
-
-    Attributes
-    ----------
-    event : bool
-        Whether the last frame was a lighting or camera event.
-    """
-
-    def __init__(self, plate, threshold=28.0, shadow_ratio=(0.45, 1.8), chroma_tolerance=0.035,
-                 min_area=MIN_AREA, event_fraction=0.5, compensate_gain=True):
-        plate = np.asarray(plate)
-        if plate.ndim != 3 or plate.shape[2] != 3 or plate.dtype != np.uint8:
-            raise InputError(f"plate must be a uint8 BGR image, got shape {plate.shape} {plate.dtype}")
-        self.threshold = threshold
-        self.shadow_ratio = shadow_ratio
-        self.chroma_tolerance = chroma_tolerance
-        self.min_area = min_area
-        self.event_fraction = event_fraction
-        self.compensate_gain = compensate_gain
-        self.event = False
-        self._mask = None  # the last silhouette, kept out of the gain fit
-        self._g = None     # the gain in use, whether it moves any pixel, and frames seen
-        self._apply_gain = False
-        self._frames = 0
-        self._previous = None  # the last frame, to tell the blob that moves
-        self.plate = None
-        self.set_plate(plate)
-        self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
-        self._close = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
-        self._last = None
-
-    def set_plate(self, plate):
-        """Use another background image (same shape)."""
-        if plate is self.plate:
-            return
-        self.plate = plate
-        p = plate.astype(np.float32)
-        self._plate_f = p
-        self._plate_sum = (cv2.transform(p, np.ones((1, 3), np.float32)) + 1.0).reshape(-1)
-        self._plate_chroma = p.reshape(-1, 3) / self._plate_sum[:, None]
-
-    def __call__(self, frame):
-        """Silhouette (uint8 0/255, plate shape) of the person in one BGR frame."""
-        small = _work(frame, self.plate.shape[1])
-        if small.shape != self.plate.shape:
-            raise InputError(f"frame of shape {frame.shape} does not match the plate")
-        f = small.astype(np.float32)
-        if self.compensate_gain:
-            # Refitted every few frames: exposure drifts over seconds, not frames.
-            if self._frames % GAIN_EVERY == 0 or self._g is None:
-                self._g = self._gain(f)
-                # Within 0.5 % (about a grey level) the gain is left out.
-                self._apply_gain = bool(np.abs(self._g - 1.0).max() > 0.005)
-            self._frames += 1
-            if self._apply_gain:
-                f *= self._g
-        d = f - self._plate_f
-        fg = cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2
-        # The shadow test only where the colour changed: a few percent of the frame.
-        changed = np.flatnonzero(fg)
-        px = f.reshape(-1, 3)[changed]
-        s = px.sum(axis=1) + 1.0
-        ratio = s / self._plate_sum[changed]
-        chroma = np.abs(px / s[:, None] - self._plate_chroma[changed]).sum(axis=1)
-        shadow = (ratio > self.shadow_ratio[0]) & (ratio < self.shadow_ratio[1]) & \
-            (chroma < self.chroma_tolerance)
-        mask = np.zeros(fg.size, np.uint8)
-        person = changed[~shadow]
-        mask[person] = 255
-        mask = mask.reshape(fg.shape)
-        self.event = person.size > self.event_fraction * fg.size
-        if self.event:  # not a person: nothing to match, nothing to track
-            self._last, self._previous, self._mask, self._g = None, small, None, None
-            return np.zeros_like(mask)
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
-        previous, self._previous = self._previous, small
-        return self._person(mask, small, previous)
-
-    def _person(self, mask, frame, previous):
-        n, labels, stats, centres = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        areas = stats[1:, cv2.CC_STAT_AREA].astype(np.float64)
-        blobs = np.flatnonzero(areas >= self.min_area * mask.size)
-        if not blobs.size:
-            self._last = self._mask = None
-            return np.zeros_like(mask)
-        score = areas[blobs]
-        if self._last is not None:
-            # Big and near where the person was: area discounted by distance moved.
-            diag = float(np.hypot(*mask.shape))
-            moved = np.linalg.norm(centres[blobs + 1] - self._last, axis=1)
-            score = score / (1.0 + 4.0 * moved / diag)
-        if blobs.size > 1 and previous is not None:
-            # Of several blobs, the one that is moving now is the person: a ghost left
-            # where they stood, or a chair they moved, does not change between frames.
-            change = cv2.cvtColor(cv2.absdiff(frame, previous), cv2.COLOR_BGR2GRAY)
-            now = change > self.threshold / 2
-            counts = np.bincount(labels[now], minlength=n)[blobs + 1]
-            score = score * (1.0 + 4.0 * counts / areas[blobs])
-        best = int(blobs[np.argmax(score)]) + 1  # the first of equals, as max() picked
-        self._last = centres[best]
-        out = (labels == best).astype(np.uint8) * 255
-        # Fill interior holes (a shirt the colour of the wall behind it).
-        filled = out.copy()
-        cv2.floodFill(filled, None, (0, 0), 255)
-        self._mask = out | (255 - filled)
-        return self._mask
-
-    def _gain(self, f):
-        """Per-channel factor (3,) that takes ``f``'s background to the plate's.
-
-        Fitted as the median ratio over a grid of pixels away from the last
-        silhouette, so the person does not pull it; 1 where too few are left.
-        """
-        grid = (slice(None, None, 4), slice(None, None, 4))
-        away = np.ones(f.shape[:2], bool) if self._mask is None else \
-            cv2.dilate(self._mask, self._close) == 0
-        away = away[grid] & (self._plate_f[grid].min(axis=2) > 16)  # not black: a ratio
-        if np.count_nonzero(away) < 0.2 * away.size:
-            return np.ones(3, np.float32)
-        ratio = (self._plate_f[grid][away] + 1.0) / (f[grid][away] + 1.0)
-        return np.median(ratio, axis=0).astype(np.float32)

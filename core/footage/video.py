@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["FootageInfo", "open_footage", "iter_frames", "sample_frames", "read_plate"]
+__all__ = ["FootageInfo", "open_footage", "iter_frames", "sample_frames", "read_plate", "to_width"]
 
 _IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".exr", ".webp"}
 
@@ -136,3 +136,11 @@ def read_plate(path, shown=None):
     if plate is None:
         raise InputError(f"{shown or path}: cannot read the background plate image")
     return plate
+
+
+def to_width(frame, width):
+    """``frame`` resized by area to ``width`` pixels wide, aspect kept (itself if it is)."""
+    h, w = frame.shape[:2]
+    if w == width:
+        return frame
+    return cv2.resize(frame, (width, int(round(h * width / w))), interpolation=cv2.INTER_AREA)

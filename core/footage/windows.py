@@ -24,7 +24,7 @@ from ..errors import InputError, StillMotionError
 from ..method.template import MotionTemplate
 from ..params import CaptureParams
 
-__all__ = ["Window", "WindowPlan", "WindowCutter", "iter_windows"]
+__all__ = ["Window", "WindowPlan", "WindowCutter", "frame_cut", "cut_by_frame", "iter_windows"]
 
 NOBODY = "nobody"
 STILL_WINDOW = "still"
@@ -42,12 +42,66 @@ class Window:
     empty : str
         "" (a template), ``"nobody"`` (no silhouette in any frame) or
         ``"still"`` (the figure does not move).
+    cut : bool
+        Whether the picture cuts the figure through the body on one same edge in
+        every frame it is in (:func:`cut_by_frame`).
     """
 
     start: int
     end: int
     template: np.ndarray | None
     empty: str = ""
+    cut: bool = False
+
+
+CUT_SHARE = 0.2   # of the figure's height: more than a foot is long (about 0.15 of a body)
+
+
+def frame_cut(mask):
+    """Which edges of the picture cut one frame's figure through the body: bool (4,) for
+    the bottom, top, left and right edge (all False when nobody is in the frame).
+
+    The picture cuts the body on an edge where the figure meets it along one unbroken
+    stretch longer than :data:`CUT_SHARE` of the figure's height in the picture: hips or
+    a torso at the bottom (a webcam's view from head to hips: 0.3–0.45), a body half out
+    of the side. A foot on the bottom edge is at most about 0.15 of a person's height
+    long, a hand at the side less, and leave the body whole.
+    """
+    mask = np.asarray(mask) > 0
+    rows = np.flatnonzero(mask.any(axis=1))
+    if not rows.size:
+        return np.zeros(4, bool)
+    longest = CUT_SHARE * (rows[-1] - rows[0] + 1)
+    edges = (mask[-1], mask[0], mask[:, 0], mask[:, -1])
+    return np.array([_longest_run(edge) > longest for edge in edges])
+
+
+def _longest_run(line):
+    """Length of the longest run of True in a 1-D bool array."""
+    if not line.any():
+        return 0
+    padded = np.concatenate(([0], line.astype(np.int8), [0]))
+    starts, ends = np.flatnonzero(np.diff(padded) == 1), np.flatnonzero(np.diff(padded) == -1)
+    return int((ends - starts).max())
+
+
+def cut_by_frame(cuts, present):
+    """Whether a window's figure is cut on one same edge in every frame it is in.
+
+    Parameters
+    ----------
+    cuts : ndarray of bool, shape (T, 4)
+        :func:`frame_cut` of each frame.
+    present : ndarray of bool, shape (T,)
+        Whether anyone is in each frame.
+
+    A cut figure's template is cropped by the frame, not by the body, so it is not the
+    template of any view the database filmed (every entry shows the whole body):
+    capture answers ``unknown`` rather than a motion of legs it cannot see. A figure
+    cut in only some frames (walking in, falling across the bottom of the picture) is
+    not: its template shows the rest.
+    """
+    return bool(present.any() and cuts[present].all(axis=0).any())
 
 
 @dataclass(frozen=True)
@@ -88,12 +142,16 @@ class WindowPlan:
     def longest(self):
         return self.lengths[-1]
 
-    def window(self, start, end, clip):
-        """The :class:`Window` of a (T, H, W) bool clip (frames ``start``..``end``)."""
+    def window(self, start, end, clip, cuts=None):
+        """The :class:`Window` of a (T, H, W) bool clip (frames ``start``..``end``);
+        ``cuts`` (T, 4) are its frames' :func:`frame_cut` (worked out when not given)."""
         if not clip.any():
             return Window(start, end, None, NOBODY)
+        if cuts is None:
+            cuts = np.array([frame_cut(frame) for frame in clip])
         try:
-            return Window(start, end, self.template.transform(clip))
+            return Window(start, end, self.template.transform(clip),
+                          cut=cut_by_frame(cuts, clip.any(axis=(1, 2))))
         except StillMotionError:
             return Window(start, end, None, STILL_WINDOW)
 
@@ -114,6 +172,7 @@ class WindowCutter:
     def __init__(self, plan, spans=None):
         self.plan = plan
         self._buffer = deque(maxlen=plan.longest)
+        self._cuts = deque(maxlen=plan.longest)   # frame_cut of each buffered frame
         self._first = None
         self._last = None
         self._spans = None
@@ -145,9 +204,11 @@ class WindowCutter:
             self._first = index
         self._last = index
         self._buffer.append(np.asarray(mask) > 0)
+        self._cuts.append(frame_cut(self._buffer[-1]))
         starts = self._starts(index, len(self._buffer))
-        frames = list(self._buffer) if starts else []
-        return [self.plan.window(start, index, np.stack(frames[start - index - 1:]))
+        frames, cuts = (list(self._buffer), np.array(self._cuts)) if starts else ([], None)
+        return [self.plan.window(start, index, np.stack(frames[start - index - 1:]),
+                                 cuts[start - index - 1:])
                 for start in starts]
 
     def _starts(self, end, available):
