@@ -18,6 +18,7 @@ with the video.
 from collections import deque
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ..errors import InputError, StillMotionError
@@ -68,12 +69,13 @@ def frame_cut(mask):
     long, a hand at the side less, and leave the body whole.
     """
     mask = np.asarray(mask) > 0
-    rows = np.flatnonzero(mask.any(axis=1))
-    if not rows.size:
+    x, y, w, h = cv2.boundingRect(mask.view(np.uint8))   # one pass, in C: most frames
+    height, width = mask.shape                           # touch no edge at all
+    touches = (y + h == height, y == 0 and h > 0, x == 0 and w > 0, x + w == width)
+    if h == 0 or not any(touches):
         return np.zeros(4, bool)
-    longest = CUT_SHARE * (rows[-1] - rows[0] + 1)
     edges = (mask[-1], mask[0], mask[:, 0], mask[:, -1])
-    return np.array([_longest_run(edge) > longest for edge in edges])
+    return np.array([t and _longest_run(edge) > CUT_SHARE * h for t, edge in zip(touches, edges)])
 
 
 def _longest_run(line):
