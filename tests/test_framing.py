@@ -6,11 +6,7 @@ import numpy as np
 from conftest import CAPTURE_MOTIONS
 
 from eigenmotion.core.footage.service import capture_video
-from eigenmotion.core.footage.windows import cut_by_frame, frame_cut
-
-
-def is_cut(clip):
-    return cut_by_frame(np.array([frame_cut(f) for f in clip]), clip.any(axis=(1, 2)))
+from eigenmotion.core.footage.windows import clip_is_cut as is_cut
 
 
 def clip_of(frames, shape=(60, 40)):

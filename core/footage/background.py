@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
-from .extractor import MOVING_SHARE, SilhouetteExtractor
+from .extractor import MOVING_SHARE, SilhouetteExtractor, differs
 
 __all__ = ["RunningPlate", "PersonDetector", "repair_plate"]
 
@@ -173,11 +173,10 @@ def repair_plate(plate, samples, detector, n=2, min_area=None):
 def _moved_pixels(plate, samples, threshold):
     """uint8 mask (0/255): pixels where some sample differs from ``plate`` by more than
     ``threshold`` (colour distance)."""
-    moved = np.zeros(plate.shape[:2], np.uint8)
+    moved = np.zeros(plate.shape[:2], bool)
     for sample in samples:
-        d = cv2.absdiff(sample, plate).astype(np.float32)
-        moved |= ((d * d).sum(axis=2) > threshold ** 2).astype(np.uint8) * 255
-    return moved
+        moved |= differs(cv2.absdiff(sample, plate).astype(np.float32), threshold)
+    return moved.astype(np.uint8) * 255
 
 
 def _cuttable(box, shape):

@@ -16,11 +16,17 @@ import numpy as np
 from ..errors import InputError
 from .video import to_width
 
-__all__ = ["GAIN_EVERY", "MIN_AREA", "SilhouetteExtractor"]
+__all__ = ["GAIN_EVERY", "MIN_AREA", "SilhouetteExtractor", "differs"]
 
 GAIN_EVERY = 10  # frames between two fits of the exposure gain (0.4 s at 25 fps)
 MIN_AREA = 0.002  # the smallest blob that can be a person, as a share of a 160-pixel-wide frame
 MOVING_SHARE = 0.02  # a blob moves when this share of its pixels changed since the last frame
+
+
+def differs(difference, threshold):
+    """bool (h, w): pixels whose colour ``difference`` (float32, (h, w, 3)) from the
+    plate is longer than ``threshold`` (Euclidean distance over B, G and R)."""
+    return cv2.transform(difference * difference, np.ones((1, 3), np.float32)) > threshold ** 2
 
 
 class SilhouetteExtractor:
@@ -122,8 +128,7 @@ class SilhouetteExtractor:
             if self._apply_gain:
                 f *= self._g
         self._seen = (small, self._g if self.compensate_gain and self._apply_gain else None)
-        d = f - self._plate_f
-        fg = cv2.transform(d * d, np.ones((1, 3), np.float32)) > self.threshold ** 2
+        fg = differs(f - self._plate_f, self.threshold)
         # The shadow test only where the colour changed: a few percent of the frame.
         changed = np.flatnonzero(fg)
         px = f.reshape(-1, 3)[changed]
@@ -179,18 +184,19 @@ class SilhouetteExtractor:
         out |= 255 - filled
         if self.track_hold:
             self._track(out, moving[k])
-        self._mask = out
+        else:
+            self._mask = out
         return out
 
     def _track(self, out, moving):
-        """Update :attr:`hold` for the new silhouette ``out`` whose share ``moving`` of
-        pixels changed since the last frame. Held only while still: a person who moves
-        is not absorbed anyway, and what the plate must learn meanwhile (a lamp switched
-        on beside them) is learnt."""
+        """Take the new silhouette ``out``, whose share ``moving`` of pixels changed since
+        the last frame, and update :attr:`hold`. Held only while still: a person who
+        moves is not absorbed anyway, and what the plate must learn meanwhile (a lamp
+        switched on beside them) is learnt."""
         same = self._mask is not None and bool(cv2.bitwise_and(out, self._held_area()).any())
         self._moved = (same and self._moved) or moving >= MOVING_SHARE
-        still = moving < MOVING_SHARE
-        self.hold = cv2.dilate(out, self._close) if self._moved and still else None
+        self._mask = out
+        self.hold = self._held_area() if self._moved and moving < MOVING_SHARE else None
 
     @property
     def corrected(self):

@@ -119,8 +119,7 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
     for i, small in frames:
         mask = ex(small)
         if ex.event:  # the whole picture changed: start the background again from it
-            running.reseed(small)
-            running.plate, _ = repair_plate(running.plate, [small], detector, min_area=min_area)
+            running.reseed(small)   # (one frame: nothing in it has moved, nothing to repair)
             ex.set_plate(running.plate)
             learning = ex.track_hold = True
         elif learning and i > boot_end:  # for the next frame, from this one as the plate sees it

@@ -25,7 +25,8 @@ from ..errors import InputError, StillMotionError
 from ..method.template import MotionTemplate
 from ..params import CaptureParams
 
-__all__ = ["Window", "WindowPlan", "WindowCutter", "frame_cut", "cut_by_frame", "iter_windows"]
+__all__ = ["Window", "WindowPlan", "WindowCutter", "frame_cut", "cut_by_frame", "clip_is_cut",
+           "iter_windows"]
 
 NOBODY = "nobody"
 STILL_WINDOW = "still"
@@ -106,6 +107,11 @@ def cut_by_frame(cuts, present):
     return bool(present.any() and cuts[present].all(axis=0).any())
 
 
+def clip_is_cut(clip):
+    """:func:`cut_by_frame` of a (T, H, W) bool clip, each frame's cut worked out here."""
+    return cut_by_frame(np.array([frame_cut(frame) for frame in clip]), clip.any(axis=(1, 2)))
+
+
 @dataclass(frozen=True)
 class WindowPlan:
     """How footage of one frame rate is cut into windows for one database.
@@ -149,11 +155,9 @@ class WindowPlan:
         ``cuts`` (T, 4) are its frames' :func:`frame_cut` (worked out when not given)."""
         if not clip.any():
             return Window(start, end, None, NOBODY)
-        if cuts is None:
-            cuts = np.array([frame_cut(frame) for frame in clip])
+        cut = clip_is_cut(clip) if cuts is None else cut_by_frame(cuts, clip.any(axis=(1, 2)))
         try:
-            return Window(start, end, self.template.transform(clip),
-                          cut=cut_by_frame(cuts, clip.any(axis=(1, 2))))
+            return Window(start, end, self.template.transform(clip), cut=cut)
         except StillMotionError:
             return Window(start, end, None, STILL_WINDOW)
 
