@@ -254,7 +254,8 @@ def _add_build(sub):
     b.add_argument("--variants", type=_names, default=VARIANTS[:1],
                    help=f"comma-separated body variants (shape keys): {', '.join(VARIANTS)}")
     b.add_argument("--actions", type=_names, default=(),
-                   help="comma-separated action names or library motion ids; empty: the whole library")
+                   help="comma-separated action names or library motion ids (variants such as "
+                   "fall_forward included); empty: the library's basic motions")
     b.add_argument("--no-library", action="store_true",
                    help="with no --actions, do not film the bundled library (only --bvh)")
     b.add_argument("--bvh", action="append", default=[], metavar="[MOTION=]PATH[:START-END]",

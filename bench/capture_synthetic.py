@@ -19,7 +19,7 @@ import tempfile
 
 import numpy as np
 
-from eigenmotion.core.avatar.motion_library import MOTION_IDS
+from eigenmotion.core.avatar.motion_library import MOTIONS as MOTION_IDS  # the basic motions, no variants
 
 LEFT_OUT = ("jump", "wave_both_hands")
 

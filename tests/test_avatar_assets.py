@@ -5,9 +5,9 @@ import pathlib
 import numpy as np
 import pytest
 
-from eigenmotion.core import MotionTemplate
+from eigenmotion.core import MotionTemplate, StillMotionError
 from eigenmotion.core.avatar import rig
-from eigenmotion.core.avatar.motion_library import MOTION_IDS
+from eigenmotion.core.avatar.motion_library import MOTION_IDS, motion_spec
 
 ASSET = pathlib.Path(__file__).resolve().parents[1] / "assets" / "eigenmotion_avatar.blend"
 
@@ -144,6 +144,7 @@ def test_actions_carry_metadata(blend):
         action = blend.data.actions[ab.ACTION_PREFIX + motion_id]
         meta = action["eigenmotion"]
         assert meta["id"] == motion_id and meta["label"] and meta["description"]
+        assert meta["motion"] == motion_spec(motion_id).motion   # what its entries answer
         assert meta["fps"] == 30.0 and isinstance(bool(meta["loops"]), bool)
         assert (meta["frame_start"], meta["frame_end"]) == tuple(action.frame_range)
         assert 1.0 <= (meta["frame_end"] - 1) / meta["fps"] <= 4.0
@@ -208,17 +209,30 @@ def test_motions_are_distinguishable(played):
     Measured by weighted IoU (sum of minima over sum of maxima of the
     max-normalised templates): a binary IoU would call sit_down and stand_up
     equal, since one is the other backwards and only the recency weighting of
-    the template tells them apart.
+    the template tells them apart. Variants of one motion (a fall forward, a fall) may
+    look alike: they give the same answer. A slow walk seen head-on by this orthographic
+    camera hardly changes (only the build's perspective ring sees it come closer), so a
+    clip may be still in one of the two views, never in both.
     """
     mt = MotionTemplate()
+    moving = {}
     for az in (0.0, 90.0):
-        images = {k: mt.image(v["sil"][az]) for k, v in played["motions"].items()}
+        images = {}
+        for k, v in played["motions"].items():
+            try:
+                images[k] = mt.image(v["sil"][az])
+            except StillMotionError:
+                continue
+            moving[k] = moving.get(k, 0) + 1
         images = {k: v / v.max() for k, v in images.items()}
         names = sorted(images)
         for i, a in enumerate(names):
             for b in names[i + 1:]:
+                if motion_spec(a).motion == motion_spec(b).motion:
+                    continue
                 iou = np.minimum(images[a], images[b]).sum() / np.maximum(images[a], images[b]).sum()
                 assert iou < 0.75, f"{a} and {b} look alike from azimuth {az}: IoU {iou:.2f}"
+    assert set(moving) == set(played["motions"])
 
 
 def test_rebuild_is_identical(blend):

@@ -150,6 +150,18 @@ def test_cancel_writes_nothing_and_restores_the_scene(blend, tmp_path):
     assert scene_state(blend) == before
 
 
+def test_a_library_variant_is_filmed_as_itself_and_answers_its_motion(blend, tmp_path):
+    # A fall forward's entries answer "fall" and key its own action, EM_fall_forward.
+    from eigenmotion.addon.services.database_build import BuildOptions, build
+
+    report = build(BuildOptions(output=str(tmp_path / "v.sqlite"),
+                                actions=("fall_forward", "walk"), n_azimuths=2))
+    with MotionDatabase.load(report.path) as db:
+        assert sorted(db.motions) == ["fall", "walk"]
+        assert {e.action for e in db.entries if e.motion == "fall"} == {"EM_fall_forward"}
+        assert {e.action for e in db.entries if e.motion == "walk"} == {"EM_walk"}
+
+
 def _custom_rig(bpy, with_mesh=True, moving=True):
     """A two-bone 'tail' armature with a box mesh: a non-human rig."""
     arm_data = bpy.data.armatures.new("TailRig")

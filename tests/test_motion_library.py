@@ -5,7 +5,14 @@ import pytest
 
 from eigenmotion.core import InputError
 from eigenmotion.core.avatar import rig
-from eigenmotion.core.avatar.motion_library import FPS, MOTION_IDS, build_clip, motion_spec
+from eigenmotion.core.avatar.motion_library import (
+    FPS,
+    MOTION_IDS,
+    MOTIONS,
+    build_clip,
+    clip_id_of,
+    motion_spec,
+)
 from eigenmotion.core.avatar.posing import DOFS, NEUTRAL, compose, interpolate_keys
 from eigenmotion.core.rotations import axis_rotation, matrix_to_quaternion, quaternion_to_matrix
 
@@ -91,7 +98,8 @@ def test_no_clip_pops(motion_id):
     assert turn.max() < 30.0, f"a leg bone turns {turn.max():.0f}° in one frame"
 
 
-@pytest.mark.parametrize("motion_id, speeds", [("walk", (0.8, 1.6)), ("run", (1.8, 4.0))])
+@pytest.mark.parametrize("motion_id, speeds", [("walk", (0.8, 1.6)), ("walk_slow", (0.35, 0.8)),
+                                              ("run", (1.8, 4.0))])
 def test_gaits_travel_evenly_on_planted_feet(motion_id, speeds):
     # A gait carries the body forward at a steady walking / running speed (the root never
     # stops and snaps back), and a foot on the floor stays where it landed.
@@ -107,3 +115,30 @@ def test_gaits_travel_evenly_on_planted_feet(motion_id, speeds):
         assert on_floor.sum() >= clip.n_frames // 3, f"foot {side} is hardly ever planted"
         slide = np.linalg.norm(np.diff(pts[:, idx, :2].mean(axis=1), axis=0), axis=1)[on_floor]
         assert slide.max() < 0.004, f"foot {side} slides {slide.max():.4f} m/frame on the floor"
+
+
+def test_variants_answer_the_motion_they_vary():
+    # A fall forward is filmed and keyed as itself but answered as "fall"; the answers
+    # are the motions, each once, and no variant of a variant.
+    variants = {m: motion_spec(m).motion for m in MOTION_IDS if motion_spec(m).variant_of}
+    assert variants == {"fall_forward": "fall", "fall_walking": "fall", "fall_backward": "fall",
+                        "fall_from_chair": "fall", "walk_slow": "walk"}
+    assert set(MOTIONS) == set(MOTION_IDS) - set(variants)
+    assert all(not motion_spec(m).variant_of for m in variants.values())
+    assert motion_spec("walk_slow").loops == motion_spec("walk").loops
+    assert clip_id_of("EM_fall_forward") == "fall_forward" and clip_id_of("EM_fall") == "fall"
+    assert clip_id_of("EM_moonwalk") is None and clip_id_of("fall_forward") is None
+
+
+@pytest.mark.parametrize("motion_id, facing", [("fall_forward", "down"), ("fall_backward", "up"),
+                                                ("fall_from_chair", "side"), ("fall", "side")])
+def test_falls_end_lying_the_way_they_fall(motion_id, facing):
+    # Every fall ends with the body along the floor (hips and head within 0.35 m of it),
+    # face down, face up or on the side as its name says.
+    clip = build_clip(motion_id)
+    heads, tails = rig.forward_kinematics(clip.deltas, clip.root)
+    hips, head = heads[-1, rig.bone_index("Hips")], tails[-1, rig.bone_index("Head")]
+    assert hips[2] < 0.35 and head[2] < 0.35, (hips, head)
+    front = clip.deltas[-1, rig.bone_index("Chest")] @ [0.0, -1.0, 0.0]   # the chest's front
+    expected = {"down": front[2] < -0.8, "up": front[2] > 0.8, "side": abs(front[2]) < 0.5}
+    assert expected[facing], front

@@ -24,6 +24,20 @@ def _label(img, text, scale=0.42):
     return img
 
 
+def _template_cell(template, masks):
+    """The template image of one view, darker = more change; a labelled blank where this
+    orthographic view sees too little change (a slow walk from the front: the build's
+    perspective ring sees it come closer)."""
+    from eigenmotion.core.errors import StillMotionError
+
+    try:
+        img = template.image(masks)
+    except StillMotionError:
+        return _label(np.full((CELL, CELL), 255, np.uint8), "(still in this view)", 0.38)
+    img = cv2.resize(img / img.max(), (CELL, CELL), interpolation=cv2.INTER_NEAREST)
+    return (255 * (1 - img)).astype(np.uint8)
+
+
 def render(blend, out):
     load_package()
     import bpy
@@ -49,9 +63,7 @@ def render(blend, out):
         for masks in views.values():
             picks = np.linspace(0, len(masks) - 1, 5).round().astype(int)
             cells += [255 - masks[p] for p in picks]
-            img = template.image(masks)
-            img = cv2.resize(img / img.max(), (CELL, CELL), interpolation=cv2.INTER_NEAREST)
-            cells.append((255 * (1 - img)).astype(np.uint8))
+            cells.append(_template_cell(template, masks))
         row = np.concatenate(cells, axis=1)
         meta = action["eigenmotion"]
         _label(row, f"{motion_id} ({int(meta['frame_end'])} frames @ {meta['fps']:g} fps)")

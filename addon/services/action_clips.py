@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 
 from ...core.avatar import rig
-from ...core.avatar.motion_library import MOTION_IDS, MotionClip, MotionSpec, build_clip
+from ...core.avatar.motion_library import MotionClip, MotionSpec, build_clip, clip_id_of
 from ...core.transfer.timeline import library_clip
 from . import avatar
 from .action_api import assign_action
@@ -61,9 +61,8 @@ def clip_resolver(entries):
         if not segment.accepted or not 0 <= segment.entry_id < len(entries):
             return library_clip(segment)
         name = entries[segment.entry_id].action
-        motion = name[len(avatar.ACTION_PREFIX):]
-        if name.startswith(avatar.ACTION_PREFIX) and motion in MOTION_IDS:
-            return build_clip(motion)
+        if clip_id_of(name) is not None:
+            return build_clip(clip_id_of(name))
         action = bpy.data.actions.get(name)
         if action is None:
             return library_clip(segment)

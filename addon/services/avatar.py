@@ -118,8 +118,9 @@ def key_motion(arm, motion_id):
     """Create the action of one library motion on ``arm`` (frames 1..n)."""
     clip = build_clip(motion_id)
     spec = clip.spec
-    meta = {"id": spec.id, "label": spec.label, "description": spec.description, "fps": clip.fps,
-            "loops": spec.loops, "root_motion": spec.root_motion}
+    meta = {"id": spec.id, "motion": spec.motion, "label": spec.label,
+            "description": spec.description, "fps": clip.fps, "loops": spec.loops,
+            "root_motion": spec.root_motion}
     return key_clip(arm, ACTION_PREFIX + motion_id, clip.deltas, clip.root, clip.fps, meta)
 
 

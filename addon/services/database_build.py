@@ -120,17 +120,30 @@ def _bodies(arm):
     return meshes
 
 
+def _motion_of(action):
+    """The motion an action's entries answer: a library variant's the motion it varies,
+    any other action's its own id (or name)."""
+    meta = action.get("eigenmotion")
+    if not meta:
+        return action.name
+    return meta.get("motion", meta["id"])
+
+
 def _resolve_actions(options, library_actions):
+    """(motion id, action) of what to film: the named actions, else the library's basic
+    motions. Motion variants (a fall forward) are filmed when named: measured in the
+    default database they cost Le2i fall F1 and found no rendered mocap fall
+    (docs/benchmarks.md, "Motion variants")."""
     if not options.actions:
-        return [(a["eigenmotion"]["id"], a) for a in library_actions] if options.library else []
+        basic = [a for a in library_actions if _motion_of(a) == a["eigenmotion"]["id"]]
+        return [(_motion_of(a), a) for a in basic] if options.library else []
     out = []
     for name in options.actions:
         action = bpy.data.actions.get(name) or next(
             (a for a in library_actions if a["eigenmotion"]["id"] == name), None)
         if action is None:
             raise InputError(f"no action named {name!r} in this file or the bundled library")
-        meta = action.get("eigenmotion")
-        out.append((meta["id"] if meta else action.name, action))
+        out.append((_motion_of(action), action))
     return out
 
 
@@ -315,8 +328,8 @@ def iter_build(options):
                 fps = float(action["eigenmotion"]["fps"]) if action.get("eigenmotion") else \
                     scene.render.fps / scene.render.fps_base
                 # Appended library actions may be renamed ("EM_walk.001"); record the real name.
-                source_name = avatar.ACTION_PREFIX + motion_id if action in library \
-                    else action.name
+                source_name = avatar.ACTION_PREFIX + action["eigenmotion"]["id"] \
+                    if action in library else action.name
                 builder.add_clip(silhouettes, motion_id, source_name, _frames(action).start, fps,
                                  name=action.name)
                 done += len(cameras)

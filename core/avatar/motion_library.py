@@ -7,7 +7,13 @@ stands on the floor; the Blender layer keys them as FK actions.
 
 Root motion: ``walk`` and ``run`` travel towards −y (the avatar's front) with
 the stance foot fixed on the floor; every other motion keeps planted feet
-where they are, so the hips move only as the legs dictate.
+where they are, so the hips move only as the legs dictate (a fall forward or
+backward carries them on once the feet leave the floor).
+
+Variants: a clip may vary another motion (``variant_of``) — a fall forward, a
+slow walk. It is filmed into its own entries and keyed as itself, but capture
+answers the motion it varies (:attr:`MotionSpec.motion`): what the person did
+is "fall", how they did it is the clip.
 """
 
 import functools
@@ -17,10 +23,11 @@ import numpy as np
 
 from ..errors import InputError
 from . import rig
+from .keyed_poses import KEYS, STAND, pose
 from .posing import compose, flat_foot_ankle, interpolate_keys, solve_root
 
-__all__ = ["FPS", "ACTION_PREFIX", "MOTION_IDS", "MotionSpec", "MotionClip", "build_clip", "motion_spec",
-           "active_span", "active_part"]
+__all__ = ["FPS", "ACTION_PREFIX", "MOTION_IDS", "MOTIONS", "MotionSpec", "MotionClip", "build_clip",
+           "motion_spec", "clip_id_of", "active_span", "active_part"]
 
 FPS = 30.0
 ACTION_PREFIX = "EM_"  # the library's 3D actions are EM_<motion id>
@@ -38,6 +45,12 @@ class MotionSpec:
     root_motion: bool = False
     ground: str = "feet"
     plant_until: float = float("inf")
+    variant_of: str = ""   # a variant's motion: capture answers it (a fall forward is a fall)
+
+    @property
+    def motion(self):
+        """The motion id capture reports for this clip: its own, or the one it varies."""
+        return self.variant_of or self.id
 
 
 @dataclass(frozen=True)
@@ -62,27 +75,6 @@ class MotionClip:
     @property
     def n_frames(self):
         return int(self.deltas.shape[0])
-
-
-def _arms(side_dofs, **kw):
-    """Expand ``arm_fwd=30`` into ``arm_fwd_l=30, arm_fwd_r=30`` unless sided."""
-    out = {}
-    for k, v in kw.items():
-        if k in side_dofs:
-            out[f"{k}_l"] = v
-            out[f"{k}_r"] = v
-        else:
-            out[k] = v
-    return out
-
-
-_BOTH = {"clav", "arm_down", "arm_fwd", "arm_twist", "elbow", "wrist", "hip_flex", "hip_abd",
-         "knee", "ankle", "toe"}
-
-
-def pose(**kw):
-    """A pose: joint angles, with unsided names applied to both sides."""
-    return _arms(_BOTH, **kw)
 
 
 # ---------------------------------------------------------------- cycles
@@ -148,94 +140,15 @@ def _walk(t):
     return _gait(t, 1.2, 22.0, 6.0, 0.09, 2.0, 18.0, 15.0, 6.0)
 
 
+def _walk_slow(t):
+    # An unhurried walk (0.8 steps/s, shorter strides, arms hanging): how people walk
+    # about a room, where the brisk cycle above is crossing a street.
+    return _gait(t, 1.6, 15.0, 4.0, 0.06, 3.0, 9.0, 12.0, 4.0)
+
+
 def _run(t):
     return _gait(t, 0.7, 32.0, 18.0, 0.22, 12.0, 35.0, 85.0, 10.0)
 
-
-# ---------------------------------------------------------------- keyed
-STAND = pose()
-SEATED = pose(hip_flex=90, knee=90, pitch=2, arm_fwd=45, elbow=45)
-
-_KEYS = {
-    "lift_heavy": [
-        (0.0, STAND),
-        (0.8, pose(hip_flex=95, knee=105, pitch=30, spine=22, neck=-15, arm_down=72, arm_fwd=40,
-                elbow=8, hip_abd=12)),
-        (1.2, pose(hip_flex=95, knee=105, pitch=30, spine=20, neck=-15, arm_down=72, arm_fwd=38,
-                elbow=12, hip_abd=12, clav=8)),
-        (2.5, pose(hip_flex=35, knee=35, pitch=12, spine=6, neck=-5, arm_down=72, arm_fwd=30,
-                elbow=35, hip_abd=8, clav=10)),
-        (3.2, pose(hip_flex=2, knee=6, pitch=-6, spine=-4, arm_down=70, arm_fwd=12, elbow=62,
-                hip_abd=4, clav=6)),
-    ],
-    "pick_up": [
-        (0.0, STAND),
-        (0.9, {**pose(hip_flex=112, knee=105, pitch=48, spine=40, neck=-20), "arm_fwd_r": 62,
-               "elbow_r": 5, "arm_fwd_l": 35, "elbow_l": 55, "arm_down_r": 88}),
-        (1.2, {**pose(hip_flex=114, knee=108, pitch=50, spine=42, neck=-22), "arm_fwd_r": 64,
-               "elbow_r": 8, "arm_fwd_l": 35, "elbow_l": 55, "arm_down_r": 88}),
-        (2.1, {**pose(hip_flex=10, knee=10, pitch=4, spine=5), "arm_fwd_r": 35, "elbow_r": 90}),
-        (2.6, {**STAND, "arm_fwd_r": 30, "elbow_r": 105, "arm_twist_r": 20}),
-    ],
-    "sit_hold_stomach": [
-        (0.0, STAND),
-        (0.5, pose(arm_fwd=25, elbow=105, arm_twist=55, arm_down=70, spine=12, neck=10)),
-        (1.1, pose(arm_fwd=25, elbow=110, arm_twist=55, arm_down=70, spine=40, neck=15, pitch=12,
-                hip_flex=30, knee=25)),
-        (1.9, pose(arm_fwd=28, elbow=110, arm_twist=55, arm_down=70, spine=45, neck=15, pitch=25,
-                hip_flex=110, knee=125)),
-        (2.5, pose(arm_fwd=35, elbow=110, arm_twist=55, arm_down=70, spine=50, neck=15, pitch=-15,
-                hip_flex=105, knee=90)),
-        (3.3, pose(arm_fwd=35, elbow=112, arm_twist=55, arm_down=70, spine=55, neck=18, pitch=-12,
-                hip_flex=102, knee=88)),
-    ],
-    "cover_head": [
-        (0.0, STAND),
-        (0.55, pose(arm_down=50, arm_fwd=132, elbow=128, arm_twist=30, clav=12, head=12, spine=8,
-                 pitch=6, hip_flex=20, knee=25)),
-        (2.0, pose(arm_down=50, arm_fwd=128, elbow=132, arm_twist=30, clav=15, head=14, spine=14,
-                pitch=10, hip_flex=45, knee=50)),
-    ],
-    "fall": [
-        (0.0, STAND),
-        (0.35, pose(pitch=-8, spine=-6, arm_down=45, arm_fwd=30, elbow=20, knee=8, roll=6)),
-        (0.7, pose(pitch=5, spine=10, roll=30, arm_down=25, arm_fwd=45, elbow=25, hip_flex=45,
-                knee=70, head=10)),
-        (1.0, pose(pitch=10, spine=8, roll=82, spine_side=-10, arm_down=10, arm_fwd=70, elbow=20,
-                hip_flex=40, knee=55, head=-10)),
-        (1.25, {**pose(pitch=8, spine=10, roll=92, spine_side=-4, elbow=30, hip_flex=30, knee=45),
-                "arm_down_l": 85, "arm_fwd_l": 80, "arm_down_r": 70, "arm_fwd_r": 40}),
-        (2.8, {**pose(pitch=8, spine=12, roll=92, spine_side=-2, elbow=35, hip_flex=28, knee=42),
-               "arm_down_l": 88, "arm_fwd_l": 82, "arm_down_r": 72, "arm_fwd_r": 40}),
-    ],
-    "jump": [
-        (0.0, STAND),
-        (0.4, pose(hip_flex=70, knee=105, pitch=30, spine=12, arm_fwd=-45, elbow=20)),
-        (0.55, pose(hip_flex=-5, knee=2, pitch=0, ankle=-35, arm_fwd=150, elbow=15)),
-        (0.78, pose(hip_flex=35, knee=45, pitch=5, ankle=-20, arm_fwd=165, elbow=15)),
-        (0.98, pose(hip_flex=20, knee=25, pitch=5, ankle=-5, arm_fwd=100, elbow=20)),
-        (1.2, pose(hip_flex=60, knee=85, pitch=25, spine=8, arm_fwd=45, elbow=25)),
-        (1.7, STAND),
-    ],
-    "sit_down": [
-        (0.0, STAND),
-        (0.8, pose(pitch=38, hip_flex=70, knee=62, arm_fwd=35, elbow=25, spine=8)),
-        (1.5, pose(pitch=8, hip_flex=90, knee=90, arm_fwd=40, elbow=40)),
-        (2.2, SEATED),
-    ],
-    "stand_up": [
-        (0.0, SEATED),
-        (0.7, pose(pitch=42, hip_flex=98, knee=90, arm_fwd=40, elbow=30, spine=10)),
-        (1.5, pose(pitch=18, hip_flex=35, knee=35, arm_fwd=15, elbow=20)),
-        (2.2, STAND),
-    ],
-    "bend": [
-        (0.0, STAND),
-        (1.0, pose(pitch=50, spine=42, hip_flex=50, knee=6, neck=-10, arm_fwd=88, elbow=8)),
-        (1.5, pose(pitch=52, spine=44, hip_flex=52, knee=6, neck=-12, arm_fwd=90, elbow=10)),
-        (2.5, STAND),
-    ],
-}
 
 _M = MotionSpec
 SPECS = {s.id: s for s in (
@@ -251,6 +164,17 @@ SPECS = {s.id: s for s in (
        loops=True, root_motion=True),
     _M("fall", "Fall", "Lose balance, knees buckle, collapse sideways and lie on the floor.", 2.8,
        ground="body", plant_until=0.5),
+    _M("fall_forward", "Fall forward", "Trip, stagger a step, catch the floor with the hands and "
+       "lie face down.", 2.8, ground="body", plant_until=0.25, variant_of="fall"),
+    _M("fall_walking", "Fall while walking", "Trip mid-stride, pitch forward and land face "
+       "down.", 2.8, ground="body", plant_until=0.0, variant_of="fall"),
+    _M("fall_backward", "Fall backward", "Slip, sit down hard and fall onto the back.", 2.8,
+       ground="body", plant_until=0.25, variant_of="fall"),
+    _M("fall_from_chair", "Fall from a chair", "Slump sideways off a chair-height seat onto "
+       "the floor (the seat is not modelled).", 2.8, ground="body", plant_until=0.45,
+       variant_of="fall"),
+    _M("walk_slow", "Walk slowly", "One unhurried walking cycle (two steps); loops.", 1.6,
+       loops=True, root_motion=True, variant_of="walk"),
     _M("run", "Run", "Two running cycles (four strides), travelling forward (-y); loops.", 1.4,
        loops=True, root_motion=True),
     _M("jump", "Jump", "Crouch, jump up with arms swinging overhead, land and recover.", 1.7),
@@ -260,7 +184,8 @@ SPECS = {s.id: s for s in (
     _M("stand_up", "Stand up", "Stand up from a chair-height seat.", 2.2),
     _M("bend", "Bend over", "Bend forward at the waist with straight legs and straighten up.", 2.5),
 )}
-MOTION_IDS = tuple(SPECS)
+MOTION_IDS = tuple(SPECS)   # every library clip, variants included
+MOTIONS = tuple(dict.fromkeys(s.motion for s in SPECS.values()))   # what capture answers
 
 
 def _wave(t, both):
@@ -277,6 +202,13 @@ def _wave(t, both):
     if both:
         d["spine_side"] = 4 * osc * raise_w
     return d
+
+
+def clip_id_of(action_name):
+    """The library clip an action name keys (``EM_<id>``), or None for any other action."""
+    if action_name.startswith(ACTION_PREFIX) and action_name[len(ACTION_PREFIX):] in SPECS:
+        return action_name[len(ACTION_PREFIX):]
+    return None
 
 
 def loops(motion_id):
@@ -308,13 +240,15 @@ def build_clip(motion_id, fps=FPS):
     lift = None
     if motion_id == "walk":
         d, plant = _walk(t)
+    elif motion_id == "walk_slow":
+        d, plant = _walk_slow(t)
     elif motion_id == "run":
         d, plant = _run(t)
     elif motion_id in ("wave_one_hand", "wave_both_hands"):
         d = _wave(t, motion_id == "wave_both_hands")
         plant = np.full(t.size, "both")
     else:
-        d = interpolate_keys(t, _KEYS[motion_id])
+        d = interpolate_keys(t, KEYS[motion_id])
         plant = np.full(t.size, "both")
         if motion_id not in ("jump",):
             # Feet stay level on the floor unless the motion lifts them.

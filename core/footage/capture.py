@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..avatar.motion_library import active_span, loops
+from ..avatar.motion_library import active_span, clip_id_of, loops
 from ..errors import InputError
 from ..method.matcher import STILL, UNKNOWN, Matcher
 from ..params import CaptureParams
@@ -201,8 +201,10 @@ class CaptureAnalyzer:
         moves at its natural speed (:func:`~..avatar.motion_library.active_span`, at
         least ``min_segment``), then ``still``: the final pose held, so a fall is
         followed by lying, not a long fall. The windows of the lying still match the
-        fall (the library's fall ends lying), so the decoded segment runs on."""
-        span = None if loops(seg.motion) or not seg.accepted else active_span(seg.motion)
+        fall (the library's fall ends lying), so the decoded segment runs on. The span
+        is the matched clip's (a fall forward's own), else the motion's."""
+        span = None if loops(seg.motion) or not seg.accepted else active_span(
+            self._clip_id(seg) or seg.motion)
         if span is None:
             return [seg]
         keep = max(self.min_segment, int(round((span[1] - span[0]) * self.fps)))
@@ -211,6 +213,12 @@ class CaptureAnalyzer:
         cut = seg.start_frame + keep
         return [replace(seg, end_frame=cut - 1),
                 Segment(STILL, cut, seg.end_frame, 0.0, self.matcher.threshold_, True, None, ())]
+
+    def _clip_id(self, seg):
+        """The library clip of a segment's matched entry, or None."""
+        entries = self.matcher.database.entries
+        return clip_id_of(entries[seg.entry_id].action) if 0 <= seg.entry_id < len(entries) \
+            else None
 
     def _segment(self, label, a, b):
         """The segment of frames ``a``..``b`` (0-based from the first fed) decoded as

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..avatar.motion_library import ACTION_PREFIX, MOTION_IDS
+from ..avatar.motion_library import ACTION_PREFIX, MOTIONS
 from ..errors import DatabaseError, InputError
 from ..jobs import Progress, drive, relay
 from ..method.database import Entry, MotionDatabase
@@ -153,7 +153,7 @@ def _check_writable(path):
 
 
 def _check_motion(clip, database):
-    known = set(database.motions) | set(MOTION_IDS)
+    known = set(database.motions) | set(MOTIONS)
     if clip.motion not in known and not clip.action:
         raise InputError(f"unknown motion {clip.motion!r}: the database has "
                          f"{', '.join(database.motions)}; to teach a new motion, name the 3D "

@@ -33,7 +33,7 @@ class BuildOptions:
     output: str
     avatar: str = ""                    # armature object; "" = the bundled avatar
     variants: tuple = ("average",)      # shape-key variants of the body to film
-    actions: tuple = ()                 # action names; () = every bundled library motion
+    actions: tuple = ()                 # action names; () = the library's basic motions
     library: bool = True                # with actions=(): film the bundled library
     bvh: tuple = ()                     # BVH specs "[MOTION=]PATH[:START-END]" (files or folders)
     bvh_window: int = 0                 # cut BVH takes into windows of this many frames (30 fps)

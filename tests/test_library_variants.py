@@ -1,0 +1,69 @@
+"""Library variants (a fall forward, a slow walk): footage of each is captured as its motion.
+
+Footage of the heavy body in a textured room (``tools/avatar_footage.py``, the
+project's rasteriser, checked against Blender's render in
+``test_database_build``) is captured with a database of the average body that
+holds the variants beside other motions, filmed from 4.5 m (from the 6 m of
+the other capture tests, a figure lying still flickers enough at the working
+width to match ``run``: docs/benchmarks.md). The answer must be the motion the
+variant varies, and a fall must key a clip that lies the way this one does
+(face down, face up or on the side).
+"""
+
+import cv2
+import pytest
+
+from eigenmotion import cli
+from eigenmotion.core import MotionDatabase
+from eigenmotion.core.avatar import rig
+from eigenmotion.core.avatar.motion_library import (
+    FPS,
+    MOTION_IDS,
+    active_span,
+    build_clip,
+    clip_id_of,
+    motion_spec,
+)
+from eigenmotion.core.footage.service import capture_video
+
+VARIANTS = tuple(m for m in MOTION_IDS if motion_spec(m).variant_of)
+OTHERS = ("walk", "fall", "sit_down", "pick_up", "run")
+
+
+@pytest.fixture(scope="module")
+def variants_db(registered, tmp_path_factory):
+    path = tmp_path_factory.mktemp("variants") / "variants.sqlite"
+    assert cli.main(["build", "--out", str(path), "--actions", ",".join(OTHERS + VARIANTS),
+                     "--azimuths", "12", "--elevations", "0,30", "--resolution", "128",
+                     "--quiet"]) == 0
+    registered.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    return path
+
+
+@pytest.mark.parametrize("clip_id", VARIANTS)
+def test_a_variant_is_captured_as_its_motion(blend, variants_db, render_footage, tmp_path,
+                                             clip_id):
+    video = tmp_path / f"{clip_id}.avi"
+    n, still = render_footage(clip_id, video, azimuth=40.0, distance=4.5)
+    _, segments, _ = capture_video(str(video), str(variants_db),
+                                   plate=cv2.imread(str(video.with_suffix(".plate.png"))))
+    span = active_span(clip_id)     # a fall's lying is `still`, not fall
+    moving = set(range(still + round(span[0] * FPS), still + round(span[1] * FPS) + 1))
+    covered = {}
+    for s in segments:
+        frames = len(moving & set(range(s.start_frame, s.end_frame + 1)))
+        covered[s.motion] = covered.get(s.motion, 0) + frames
+    answer = max(covered, key=covered.get)
+    assert answer == motion_spec(clip_id).motion, covered
+    with MotionDatabase.load(variants_db) as db:
+        keyed = {clip_id_of(db.entries[s.entry_id].action) for s in segments
+                 if s.motion == answer and s.entry_id >= 0}
+    if answer == "fall":   # (a slow walk's nearest entries are the brisk walk's)
+        assert {_lying(c) for c in keyed} == {_lying(clip_id)}, keyed
+
+
+def _lying(clip_id):
+    """How a library clip ends: the chest's front facing "down", "up" or to the "side"."""
+    clip = build_clip(clip_id)
+    up = (clip.deltas[-1, rig.bone_index("Chest")] @ [0.0, -1.0, 0.0])[2]
+    return "down" if up < -0.5 else "up" if up > 0.5 else "side"
