@@ -145,3 +145,15 @@ def test_an_unknown_gap_nearest_the_same_motion_is_one_performance(analyzer_fact
     segs = an.segments()
     assert spans(segs) == [("walk", 0, 99)]
     assert (segs[0].distance, segs[0].accepted) == (0.3, True)
+
+
+def test_a_window_whose_neighbours_all_show_one_motion_is_sure_of_it(analyzer_factory):
+    # Every entry retrieved for the middle window is a squat (candidates name squat alone):
+    # the other motions are at least as far as the farthest of them (its horizon, 0.9), so
+    # the window is 0.7 surer of squat than of anything else and outweighs the walk
+    # windows' 0.2. Read as level with the nearest motion (margin 0), it was lost to them.
+    sure = WindowMatch(30, 69, "squat", 0.2, True, (0.0, 0.0), (("squat", 0.2),),
+                       nearest="squat", horizon=0.9)
+    an = analyzer_factory([w(0, 39, "walk", 0.3, margin=0.2), sure,
+                           w(60, 99, "walk", 0.3, margin=0.2), w(20, 79, "walk", 0.3, margin=0.2)])
+    assert spans(an.segments()) == [("walk", 0, 39), ("squat", 40, 69), ("walk", 70, 99)]

@@ -3,9 +3,7 @@
 Footage of the heavy body in a textured room (``tools/avatar_footage.py``, the
 project's rasteriser, checked against Blender's render in
 ``test_database_build``) is captured with a database of the average body that
-holds the variants beside other motions, filmed from 4.5 m (from the 6 m of
-the other capture tests, a figure lying still flickers enough at the working
-width to match ``run``: docs/benchmarks.md). The answer must be the motion the
+holds the variants beside other motions. The answer must be the motion the
 variant varies, and a fall must key a clip that lies the way this one does
 (face down, face up or on the side).
 """
@@ -44,7 +42,7 @@ def variants_db(registered, tmp_path_factory):
 def test_a_variant_is_captured_as_its_motion(blend, variants_db, render_footage, tmp_path,
                                              clip_id):
     video = tmp_path / f"{clip_id}.avi"
-    n, still = render_footage(clip_id, video, azimuth=40.0, distance=4.5)
+    n, still = render_footage(clip_id, video, azimuth=40.0)
     _, segments, _ = capture_video(str(video), str(variants_db),
                                    plate=cv2.imread(str(video.with_suffix(".plate.png"))))
     span = active_span(clip_id)     # a fall's lying is `still`, not fall

@@ -70,6 +70,18 @@ def test_margin_when_every_neighbour_shows_one_motion(known_db, rng):
     assert wide.margin == pytest.approx(wide.candidates[1][1] - wide.distance)
 
 
+def test_horizon_is_the_farthest_entry_retrieved(known_db, rng):
+    # Brute force: the k-th smallest distance to every entry. A motion missing from the
+    # candidates is at least this far.
+    clip = held_out_clip("walk", rng)
+    for k in (1, 5, len(known_db)):
+        m = Matcher(known_db, n_neighbours=k).match_silhouettes(clip)
+        coords = known_db.project(known_db.template.transform(clip)[None, :])[0]
+        every = np.sort(np.linalg.norm(known_db.coordinates() - coords, axis=1))
+        assert m.horizon == pytest.approx(every[k - 1], rel=1e-5)
+        assert all(d <= m.horizon + 1e-6 for _, d in m.candidates)
+
+
 def test_still_clip_is_answered_still(known_db):
     still = np.repeat(render_clip("walk", 2, shape=(120, 160))[:1], 12, axis=0)
     m = Matcher(known_db).match_silhouettes(still)

@@ -46,6 +46,7 @@ class WindowMatch:
     thumbnail: np.ndarray | None = None
     nearest: str = ""   # motion of the nearest entry, accepted or not ("" for still)
     cut: bool = False   # the picture cuts the figure off: not matched, "unknown"
+    horizon: float = np.inf   # distance of the farthest entry retrieved (Match.horizon)
 
 
 @dataclass(frozen=True)
@@ -173,7 +174,7 @@ class CaptureAnalyzer:
             picture = thumbnail(w.template, self.template) if self.previews else None
             self.windows.append(WindowMatch(w.start, w.end, m.motion, m.distance, m.accepted,
                                             m.view, m.candidates, m.entry_id, picture,
-                                            m.nearest))
+                                            m.nearest, horizon=m.horizon))
 
     def segments(self):
         """Ordered, non-overlapping segments covering the frames fed so far."""

@@ -3,10 +3,12 @@
 A window's score for a motion is how much nearer that motion is than the
 nearest *other* motion — ``d(best other) - d(motion)``: the margin for the
 window's nearest motion (positive), minus how far behind it is for every
-other (negative). Raw distances, not distances over each motion's threshold:
-motions spread differently over the ring (a walk's threshold is 1.5× a
-fall's), so dividing by the threshold would make the wide motions win every
-frame; the thresholds decide only whether a segment is accepted
+other (negative). A motion none of the retrieved entries shows is put at the
+farthest of them (``horizon``), the least it can be. Raw distances, not
+distances over each motion's threshold: motions spread differently over the
+ring (a walk's threshold is 1.5× a fall's), so dividing by the threshold
+would make the wide motions win every frame; the thresholds decide only
+whether a segment is accepted
 (:class:`~.capture.CaptureAnalyzer`). The margin, not the distance, is
 compared because windows of different lengths and contents sit at different
 distances from everything: a long window over walking and a fall is near walk
@@ -77,7 +79,11 @@ class FrameCosts:
             score[n if window.motion == STILL else n + 1] = 0.0
             return score
         found = dict(window.candidates)
-        floor = max(found.values())
+        # A motion none of the retrieved entries shows is at least as far as the farthest
+        # of them. (The farthest *candidate* would put it level with the nearest motion
+        # when every neighbour shows that one: margin 0 exactly where the window is
+        # surest, and the more entries a motion has, the more often.)
+        floor = window.horizon if np.isfinite(window.horizon) else max(found.values())
         d = np.array([found.get(m, floor) for m in self.labels[:n]])
         first, second = np.sort(d)[:2] if n > 1 else (d[0], d[0] + CAP)
         score[:n] = np.where(d == first, second, first) - d

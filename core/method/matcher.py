@@ -50,6 +50,9 @@ class Match:
         How much farther the nearest entry of any *other* motion is than the
         nearest entry (its distance, or when every retrieved neighbour shows the
         same motion the farthest neighbour's, a lower bound); a confidence.
+    horizon : float
+        Distance of the farthest entry retrieved: every motion missing from
+        ``candidates`` is at least this far (0.0 for "still").
     """
 
     motion: str
@@ -61,6 +64,7 @@ class Match:
     nearest: str = ""
     entry_id: int = -1
     margin: float = 0.0
+    horizon: float = 0.0
 
 
 class Matcher:
@@ -141,6 +145,7 @@ class Matcher:
             nearest=nearest.motion,
             entry_id=int(ids[0]),
             margin=runner_up - float(dist[0]),
+            horizon=float(valid[-1]),
         )
 
 
