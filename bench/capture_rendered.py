@@ -21,7 +21,7 @@ clips; fall onset error (first frame of the fall segment − labelled onset);
 fall segments in clips without a fall (daily life included), per hour of
 that footage; the mean IoU of the silhouettes found without a plate against those
 found with it; and the capture frame rate over the decode-only frame rate at each
-resolution.
+resolution, with the plate and without.
 Renders are cached under ``build/rendered`` (first run: a few minutes).
 
 Usage: python -m bench.capture_rendered [--db build/demo/library.sqlite] [--limit N]
@@ -188,12 +188,15 @@ def print_tables(results):
               f"{false / other_hours if other_hours else float('nan'):13.0f}"
               f"   ({false} in {other_hours * 60:.1f} min)")
     print()
-    print(f"{'resolution':<10} {'clips':>5} {'capture fps':>11} {'decode fps':>10} {'ratio':>6}")
+    print(f"{'resolution':<10} {'clips':>5} {'capture fps':>11} {'decode fps':>10} {'ratio':>6}"
+          f" {'no plate: fps':>13} {'ratio':>6}")
     for res in sorted({r["room"].resolution for r in results}):
         rs = [r for r in results if r["room"].resolution == res]
         cap = np.mean([r["plate"]["fps"] for r in rs])
+        bare = np.mean([r["no plate"]["fps"] for r in rs])
         dec = np.mean([r["decode_fps"] for r in rs])
-        print(f"{res[0]}x{res[1]:<6} {len(rs):>5} {cap:11.0f} {dec:10.0f} {cap / dec:6.2f}")
+        print(f"{res[0]}x{res[1]:<6} {len(rs):>5} {cap:11.0f} {dec:10.0f} {cap / dec:6.2f}"
+              f" {bare:13.0f} {bare / dec:6.2f}")
 
 
 def main(argv=None):
