@@ -1,5 +1,7 @@
 """Footage → silhouettes: the background model on generated and real (Le2i) footage."""
 
+import threading
+
 import cv2
 import numpy as np
 import pytest
@@ -7,7 +9,7 @@ from conftest import SHARED_DATA
 
 from eigenmotion.core import InputError
 from eigenmotion.core.footage.silhouettes import silhouettes
-from eigenmotion.core.footage.video import sample_frames
+from eigenmotion.core.footage.video import iter_frames, sample_frames
 
 LE2I = SHARED_DATA / "le2i"
 
@@ -251,3 +253,21 @@ def test_a_tiny_blob_is_not_a_person(tmp_path):
     assert all(not m[15:25, 95:150].any() for m in masks.values())
     assert np.median([(masks[t] > 0)[45:95, 10 + t // 2 + 2:10 + t // 2 + 12].mean()
                       for t in range(30, 60)]) > 0.8
+
+
+def test_frames_decoded_ahead_are_the_frames_decoded_in_line(tmp_path):
+    # The same frames in the same order, whatever the range and step; closing early stops
+    # the decoding thread; an unreadable video raises here, with the same message.
+    video = sitter_video(tmp_path / "sitter.avi", n=40)
+    for start, end, every in ((0, None, 1), (5, 30, 3)):
+        ahead = list(iter_frames(str(video), start, end, every, prefetch=4))
+        in_line = list(iter_frames(str(video), start, end, every, prefetch=0))
+        assert [i for i, _ in ahead] == [i for i, _ in in_line] and len(ahead) > 5
+        assert all((a == b).all() for (_, a), (_, b) in zip(ahead, in_line))
+    frames = iter_frames(str(video), prefetch=2)
+    next(frames), next(frames)
+    frames.close()
+    assert not [t for t in threading.enumerate() if t.name == "eigenmotion-decode"]
+    for prefetch in (0, 4):
+        with pytest.raises(InputError, match="missing.avi: cannot open this video"):
+            list(iter_frames(str(tmp_path / "missing.avi"), prefetch=prefetch))

@@ -6,6 +6,8 @@ command line and the panel: every unreadable input is named in one
 """
 
 import pathlib
+import queue
+import threading
 from dataclasses import dataclass
 
 import cv2
@@ -15,6 +17,12 @@ from ..errors import InputError
 
 __all__ = ["FootageInfo", "open_footage", "iter_frames", "sample_frames", "read_plate", "to_width"]
 
+PREFETCH = 4   # video frames decoded ahead on a thread (see iter_frames)
+# Decoding ahead pays where a frame takes longer to decode than to hand over between
+# threads: 1280x720 capture with a plate ran at 0.44 of the decode-only rate against 0.37
+# in line; 640x480 at 0.19 / 0.17 (within noise); 320x240 at 0.07 / 0.08 (slower: the
+# hand-over costs more than decoding a small frame). Measured in one paired run.
+PREFETCH_PIXELS = 500_000
 _IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".exr", ".webp"}
 
 
@@ -76,9 +84,21 @@ def open_footage(path, fps=None):
         cap.release()
 
 
-def iter_frames(path, start=0, end=None, every=1):
-    """Yield (index, BGR uint8 frame) from a video or image folder, 0-based, ``end`` inclusive."""
+def iter_frames(path, start=0, end=None, every=1, prefetch=None):
+    """Yield (index, BGR uint8 frame) from a video or image folder, 0-based, ``end`` inclusive.
+
+    A video is decoded ``prefetch`` frames ahead on a thread of its own (0: in
+    line; None: :data:`PREFETCH` for frames of at least :data:`PREFETCH_PIXELS`,
+    else in line). OpenCV decodes without the interpreter lock, so on a second
+    core the next frames are ready while this one is worked, and capture runs
+    nearer the decoding rate. The frames and their order are the same either way.
+    """
     path = pathlib.Path(path)
+    if prefetch is None:
+        prefetch = PREFETCH if not path.is_dir() and _pixels(path) >= PREFETCH_PIXELS else 0
+    if prefetch and not path.is_dir():
+        yield from _Ahead(lambda: _video_frames(path, start, end, every), prefetch)
+        return
     if path.is_dir():
         for i, f in enumerate(_sequence_files(path)):
             if i < start or (end is not None and i > end) or (i - start) % every:
@@ -88,6 +108,19 @@ def iter_frames(path, start=0, end=None, every=1):
                 raise InputError(f"{f}: cannot read this image")
             yield i, img
         return
+    yield from _video_frames(path, start, end, every)
+
+
+def _pixels(path):
+    """Pixels per frame of a video (0 when it cannot be opened: the reader says why)."""
+    cap = cv2.VideoCapture(str(path))
+    try:
+        return int(cap.get(cv2.CAP_PROP_FRAME_WIDTH) * cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+    finally:
+        cap.release()
+
+
+def _video_frames(path, start, end, every):
     cap = cv2.VideoCapture(str(path))
     try:
         if not cap.isOpened():
@@ -105,6 +138,52 @@ def iter_frames(path, start=0, end=None, every=1):
             i += 1
     finally:
         cap.release()
+
+
+class _Ahead:
+    """What the generator ``make()`` yields, produced up to ``depth`` items ahead on a
+    worker thread; its exceptions are raised to the consumer, and closing the
+    consumer's iterator stops the worker (and closes the generator there)."""
+
+    def __init__(self, make, depth):
+        self._make, self._items, self._stop = make, queue.Queue(maxsize=depth), threading.Event()
+        self._worker = threading.Thread(target=self._work, name="eigenmotion-decode", daemon=True)
+
+    def _put(self, item):
+        """Queue ``item`` unless the consumer has gone; True if it was queued."""
+        while not self._stop.is_set():
+            try:
+                self._items.put(item, timeout=0.05)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def _work(self):
+        produced = self._make()
+        try:
+            for item in produced:
+                if not self._put(("item", item)):
+                    return
+            self._put(("done", None))
+        except BaseException as exc:   # handed over: the consumer raises it
+            self._put(("error", exc))
+        finally:
+            produced.close()
+
+    def __iter__(self):
+        self._worker.start()
+        try:
+            while True:
+                kind, value = self._items.get()
+                if kind == "done":
+                    return
+                if kind == "error":
+                    raise value
+                yield value
+        finally:
+            self._stop.set()
+            self._worker.join()
 
 
 def sample_frames(path, start, end, n):
