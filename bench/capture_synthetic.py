@@ -19,7 +19,7 @@ import tempfile
 
 import numpy as np
 
-from eigenmotion.core.avatar.motion_library import MOTIONS as MOTION_IDS  # the basic motions, no variants
+from eigenmotion.core.avatar.motion_library import MOTIONS  # the basic motions, no variants
 
 LEFT_OUT = ("jump", "wave_both_hands")
 
@@ -69,13 +69,13 @@ def run(azimuths, elevation, mode="both"):
 
     tmp = pathlib.Path(tempfile.mkdtemp())
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
-    known = [m for m in MOTION_IDS if m not in LEFT_OUT]
+    known = [m for m in MOTIONS if m not in LEFT_OUT]
     report = build(BuildOptions(output=str(tmp / "db.sqlite"), actions=tuple(known),
                                 template={"mode": mode}))
     with MotionDatabase.load(report.path) as db:
         one_for_all = db.threshold
     results = {"per motion": [], "one for all": []}
-    for motion in MOTION_IDS:
+    for motion in MOTIONS:
         for k, az in enumerate(azimuths):
             video = tmp / f"{motion}_{az:.0f}.avi"
             _, (first, last) = render_avatar_footage(motion, video, az, elevation, seed=k)
@@ -111,7 +111,7 @@ def main(argv=None):
           f"template mode {args.mode}")
     print(f"{'motion':<18} {'clips':>5} {'top-1':>6}  answers")
     print("-" * 60)
-    for motion in MOTION_IDS:
+    for motion in MOTIONS:
         rows = [r for r in results if r[0] == motion]
         answers = [r[2] for r in rows]
         if motion in LEFT_OUT:

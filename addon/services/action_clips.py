@@ -61,8 +61,9 @@ def clip_resolver(entries):
         if not segment.accepted or not 0 <= segment.entry_id < len(entries):
             return library_clip(segment)
         name = entries[segment.entry_id].action
-        if clip_id_of(name) is not None:
-            return build_clip(clip_id_of(name))
+        clip_id = clip_id_of(name)
+        if clip_id is not None:
+            return build_clip(clip_id)
         action = bpy.data.actions.get(name)
         if action is None:
             return library_clip(segment)

@@ -94,59 +94,56 @@ def iter_frames(path, start=0, end=None, every=1, prefetch=None):
     nearer the decoding rate. The frames and their order are the same either way.
     """
     path = pathlib.Path(path)
-    if prefetch is None:
-        prefetch = PREFETCH if not path.is_dir() and _pixels(path) >= PREFETCH_PIXELS else 0
-    if prefetch and not path.is_dir():
-        yield from _Ahead(lambda: _video_frames(path, start, end, every), prefetch)
-        return
     if path.is_dir():
-        for i, f in enumerate(_sequence_files(path)):
-            if i < start or (end is not None and i > end) or (i - start) % every:
-                continue
-            img = cv2.imread(str(f), cv2.IMREAD_COLOR)
-            if img is None:
-                raise InputError(f"{f}: cannot read this image")
-            yield i, img
+        yield from _folder_frames(path, start, end, every)
         return
-    yield from _video_frames(path, start, end, every)
-
-
-def _pixels(path):
-    """Pixels per frame of a video (0 when it cannot be opened: the reader says why)."""
-    cap = cv2.VideoCapture(str(path))
-    try:
-        return int(cap.get(cv2.CAP_PROP_FRAME_WIDTH) * cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
-    finally:
-        cap.release()
-
-
-def _video_frames(path, start, end, every):
     cap = cv2.VideoCapture(str(path))
     try:
         if not cap.isOpened():
             raise InputError(f"{path}: cannot open this video (unknown format or codec)")
-        i = 0
-        while end is None or i <= end:
-            if i < start or (i - start) % every:
-                if not cap.grab():
-                    break
-            else:
-                ok, frame = cap.read()
-                if not ok:
-                    break
-                yield i, frame
-            i += 1
+        if prefetch is None:
+            pixels = cap.get(cv2.CAP_PROP_FRAME_WIDTH) * cap.get(cv2.CAP_PROP_FRAME_HEIGHT)
+            prefetch = PREFETCH if pixels >= PREFETCH_PIXELS else 0
+        frames = _video_frames(cap, start, end, every)
+        # The worker is joined (closing _Ahead) before the capture is released below.
+        yield from _Ahead(frames, prefetch) if prefetch else frames
     finally:
         cap.release()
 
 
-class _Ahead:
-    """What the generator ``make()`` yields, produced up to ``depth`` items ahead on a
-    worker thread; its exceptions are raised to the consumer, and closing the
-    consumer's iterator stops the worker (and closes the generator there)."""
+def _folder_frames(path, start, end, every):
+    for i, f in enumerate(_sequence_files(path)):
+        if i < start or (end is not None and i > end) or (i - start) % every:
+            continue
+        img = cv2.imread(str(f), cv2.IMREAD_COLOR)
+        if img is None:
+            raise InputError(f"{f}: cannot read this image")
+        yield i, img
 
-    def __init__(self, make, depth):
-        self._make, self._items, self._stop = make, queue.Queue(maxsize=depth), threading.Event()
+
+def _video_frames(cap, start, end, every):
+    """(index, frame) read from an opened ``cap``; the caller releases it."""
+    i = 0
+    while end is None or i <= end:
+        if i < start or (i - start) % every:
+            if not cap.grab():
+                break
+        else:
+            ok, frame = cap.read()
+            if not ok:
+                break
+            yield i, frame
+        i += 1
+
+
+class _Ahead:
+    """What the generator ``produced`` yields, taken up to ``depth`` items ahead on a
+    worker thread; its exceptions are raised to the consumer, and closing the
+    consumer's iterator stops the worker (which closes the generator)."""
+
+    def __init__(self, produced, depth):
+        self._produced, self._items, self._stop = produced, queue.Queue(maxsize=depth), \
+            threading.Event()
         self._worker = threading.Thread(target=self._work, name="eigenmotion-decode", daemon=True)
 
     def _put(self, item):
@@ -160,7 +157,7 @@ class _Ahead:
         return False
 
     def _work(self):
-        produced = self._make()
+        produced = self._produced
         try:
             for item in produced:
                 if not self._put(("item", item)):
