@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-follow default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
 
 setup: $(STAMP)
 
@@ -55,7 +55,7 @@ demo: setup
 BENCH_OUT := build/bench
 BENCH_LOG := grep --line-buffered -Ev '^([0-9]{2}:[0-9]{2}\.[0-9]{3} |EGL Error)' | tee
 
-bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage
+bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-follow
 	$(PY) -m tools.paste_bench
 
 bench-index: setup
@@ -100,6 +100,11 @@ bench-capture-rendered: default-db
 bench-footage: default-db
 	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.footage_entries 2>&1 | \
 		$(BENCH_LOG) $(BENCH_OUT)/footage.txt
+
+# Scripted avatar takes with a known path and camera, then Le2i (issue 16); a few minutes.
+bench-follow: default-db
+	set -o pipefail; $(PY) -u -m bench.follow 2>&1 | grep --line-buffered -Ev '\| INFO: |Read blend' | \
+		$(BENCH_LOG) $(BENCH_OUT)/follow.txt
 
 # Regenerate the bundled avatar .blend, then the contact sheet from it.
 assets: setup

@@ -16,7 +16,7 @@ import sys
 import time
 
 from .core.errors import EigenmotionError, InputError
-from .core.params import VARIANTS, IndexParams, RingParams, TemplateParams
+from .core.params import VARIANTS, FollowParams, IndexParams, RingParams, TemplateParams
 
 __all__ = ["main", "build_parser"]
 
@@ -94,14 +94,17 @@ def _cmd_capture(args):
     if args.armature:
         import bpy
 
-        from .addon.services.capture_keying import capture_onto
+        from .addon.services.capture_keying import camera_summary, capture_onto
 
         if args.open:
             bpy.ops.wm.open_mainfile(filepath=args.open)
         t0 = time.perf_counter()
         doc, segments, keyed = capture_onto(args.video, args.db, args.armature, start=args.start,
                                             end=args.end, plate=plate, threshold=args.threshold,
-                                            nla=args.nla)
+                                            nla=args.nla,
+                                            follow=FollowParams(args.person_height, args.fov,
+                                                                args.camera_height,
+                                                                args.camera_tilt))
         seconds = time.perf_counter() - t0
         if args.bvh:
             from .addon.services.bvh_export import export_bvh
@@ -125,7 +128,7 @@ def _cmd_capture(args):
     if keyed:
         print(f"keyed {len(keyed['keyed'])} segments onto {args.armature!r} as action "
               f"{keyed['action']!r} (bone map {keyed['bone_map']}), frames "
-              f"{keyed['frames'][0]}-{keyed['frames'][1]}" +
+              f"{keyed['frames'][0]}-{keyed['frames'][1]}; {camera_summary(keyed)}" +
               (f"; saved {args.blend}" if args.blend else "") +
               (f"; exported {args.bvh}" if args.bvh else ""))
     duration = doc["frame_count"] / doc["fps"]
@@ -312,6 +315,18 @@ def _add_capture(sub):
                    "(inside Blender the open file is used)")
     c.add_argument("--blend", default="", help="save the file with the keyed armature here")
     c.add_argument("--bvh", default="", help="also export the keyed animation as this BVH file")
+    follow = FollowParams()
+    c.add_argument("--person-height", type=float, default=follow.person_height, metavar="M",
+                   help="height of the person in the footage in metres: the scale of the "
+                        "matched camera")
+    c.add_argument("--fov", type=float, default=follow.field_of_view, metavar="DEG",
+                   help="horizontal field of view of the footage's camera (the default suits an "
+                        "unknown phone, webcam or CCTV camera)")
+    c.add_argument("--camera-height", type=float, default=follow.camera_height, metavar="M",
+                   help="height of the footage's camera above the floor (0: from the person's "
+                        "height)")
+    c.add_argument("--camera-tilt", type=float, default=follow.camera_pitch, metavar="DEG",
+                   help="downward tilt of the footage's camera (default: fitted to the footage)")
     c.add_argument("--nla", action="store_true",
                    help="one NLA strip per segment (blending in) instead of one baked action")
     c.add_argument("--quiet", action="store_true", help="no segment lines")

@@ -11,8 +11,8 @@ from dataclasses import dataclass, fields
 
 from .avatar.body import VARIANTS
 
-__all__ = ["TemplateParams", "RingParams", "IndexParams", "CaptureParams", "VARIANTS",
-           "typed_params"]
+__all__ = ["TemplateParams", "RingParams", "IndexParams", "CaptureParams", "FollowParams",
+           "VARIANTS", "typed_params"]
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,16 @@ class CaptureParams:
     onset_fraction: float = 0.25  # a window's evidence for a one-shot motion starts here
     switch_seconds: float = 0.2   # a change of label costs this long at one margin unit worse
     max_stretch: float = 2.0      # a one-shot segment lasts at most this times its entry
+
+
+@dataclass(frozen=True)
+class FollowParams:
+    """How keying recovers the footage's camera to follow the performer (issue 16)."""
+
+    person_height: float = 1.75   # metres: the scale of the scene, unless the camera's height is given
+    field_of_view: float = 60.0   # horizontal degrees of an unknown camera (phones, webcams, CCTV)
+    camera_height: float = 0.0    # metres above the floor; 0: from the person's height
+    camera_pitch: float | None = None   # degrees down; None: fitted, around the matched view's elevation
 
 
 def typed_params(cls, values):

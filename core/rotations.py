@@ -7,7 +7,7 @@ BVH retargeting, keying onto a rig, time warping — uses these helpers.
 import numpy as np
 
 __all__ = ["axis_rotation", "rotation_about", "yaw_rotation", "matrix_to_quaternion", "quaternion_to_matrix",
-           "continuous_sign", "local_quaternions", "unit", "rotation_between"]
+           "continuous_sign", "local_quaternions", "unit", "rotation_between", "rotation_power"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -132,3 +132,20 @@ def rotation_between(a, b):
                                                      [[1.0, 0, 0]], [[0, 1.0, 0]])))
         out[opposite] = 2 * axis[:, :, None] * axis[:, None, :] - np.eye(3)
     return out
+
+
+def rotation_power(m, weight):
+    """Rotations (..., 3, 3) turned ``weight`` (broadcast to (...)) of the way from the
+    identity towards ``m``, about the same axis: m**0 is the identity, m**1 is m.
+
+    The shortest way round (a rotation by more than half a turn is the one the
+    other way), so blending towards a pose never spins a limb the long way.
+    """
+    q = matrix_to_quaternion(m)                      # w >= 0: the shorter way round
+    half = np.arccos(np.clip(q[..., 0], -1.0, 1.0))
+    s = np.sin(half)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        axis = np.where(s[..., None] > 1e-12, q[..., 1:] / s[..., None], 0.0)
+    scaled = half * np.asarray(weight, dtype=np.float64)
+    out = np.concatenate([np.cos(scaled)[..., None], axis * np.sin(scaled)[..., None]], axis=-1)
+    return quaternion_to_matrix(out)

@@ -125,16 +125,25 @@ def test_capture_keys_the_recognised_motion(blend, capture_db, render_footage, t
     action = arm.animation_data.action
     assert action.name == "EM_capture"
     scene = bpy.context.scene
-    # Time-warped from the video's 30 fps onto the scene's frame rate.
-    expected = round(n * scene.render.fps / scene.render.fps_base / 30.0)
-    assert scene.frame_end - scene.frame_start + 1 == expected == frames
-    assert action.frame_range[1] - action.frame_range[0] + 1 == expected
+    # Scene frame = footage frame: the footage's 30 fps, footage frame N on scene frame 1 + N.
+    assert scene.render.fps / scene.render.fps_base == pytest.approx(30.0)
+    assert (scene.frame_start, scene.frame_end) == (1, n) and frames == n
+    assert tuple(action.frame_range) == (1.0, float(n))
+    # The footage is the background of a scene camera matched to it.
+    camera = scene.camera
+    assert camera is not None and camera.name == "EM_footage"
+    background = camera.data.background_images[0]
+    assert background.source == "MOVIE_CLIP" and background.clip.frame_start == 1
+    assert pathlib.Path(bpy.path.abspath(background.clip.filepath)) == video.resolve()
+    assert (scene.render.resolution_x, scene.render.resolution_y) == (320, 240)
     import cv2
 
     from eigenmotion.addon.services.capture_keying import capture_onto
 
     plate = cv2.imread(str(video.with_suffix(".plate.png")))
-    _, _, report = capture_onto(str(video), str(db), name, plate=plate)
+    _, _, report = capture_onto(str(video), str(db), name, plate=plate, start=10)
+    # A range keeps the footage's numbering.
+    assert report["frames"] == (11, n) and report["camera"] is not None
     keyed = {}
     for motion, a, b in report["keyed"]:
         keyed[motion] = keyed.get(motion, 0) + b - a + 1
@@ -195,30 +204,54 @@ def test_capture_operator_stores_segments_and_rekeys_overrides(blend, capture_db
     assert len([a for a in bpy.data.actions if a.name.startswith("EM_capture")]) == 1
 
 
-@pytest.mark.parametrize("azimuth", [0.0, 90.0, 210.0])
-def test_facing_puts_the_scene_camera_where_the_ring_camera_was(blend, azimuth):
-    import mathutils
+def test_the_footage_camera_is_fitted_and_the_character_walks_where_the_avatar_went(
+        blend, capture_db, render_footage, tmp_path):
+    """Oracle: avatar footage filmed from 6 m at 15° down (camera 2.35 m high, 62° wide)."""
+    from eigenmotion.addon.services.capture_keying import capture_onto
 
-    from eigenmotion.addon.services.keying import facing_for_camera, key_motion_on
+    bpy = blend
+    video = tmp_path / "walk.avi"
+    n, first = render_footage("walk", video, azimuth=90.0, elevation=15.0)
+    arm, _ = import_rig(bpy, RIGS["quaternius"][0])
+    start = np.array(arm.matrix_world @ arm.pose.bones["Hips"].head)
+    _, segments, report = capture_onto(str(video), str(capture_db), arm.name,
+                                       plate=cv2_plate(video))
+    cam = report["camera"]
+    assert cam["pitch_deg"] == pytest.approx(15.0, abs=4.0), report
+    assert cam["height_m"] == pytest.approx(2.35, rel=0.15), report
+    scene = bpy.context.scene
+    assert any(s.motion == "walk" for s in segments), segments
+
+    def hips(frame):
+        scene.frame_set(1 + frame)
+        return np.array(arm.matrix_world @ arm.pose.bones["Hips"].head)
+
+    # The avatar walked one cycle (1.27 m) across the view, the camera at its left.
+    a, b = hips(first), hips(first + 36)
+    assert np.linalg.norm((b - a)[:2]) == pytest.approx(1.27, rel=0.25)
+    # Across the footage camera's view (it looks along +y), to the picture's left.
+    assert scene.camera.name == "EM_footage" and (b - a)[0] < -3 * abs((b - a)[1])
+    assert np.linalg.norm((hips(n - 1) - hips(first + 40))[:2]) < 0.15    # then stood
+    scene.frame_set(1)
+    assert np.linalg.norm(np.array(arm.matrix_world @ arm.pose.bones["Hips"].head)[:2]
+                          - start[:2]) < 0.05      # the character starts where it stands
+
+
+def cv2_plate(video):
+    import cv2
+
+    return cv2.imread(str(video.with_suffix(".plate.png")))
+
+
+def test_an_unevenly_scaled_armature_is_refused(blend, capture_db, tmp_path):
+    from eigenmotion.addon.services.capture_keying import capture_onto
 
     bpy = blend
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
-    cam = bpy.data.objects.new("Cam", bpy.data.cameras.new("Cam"))
-    bpy.context.scene.collection.objects.link(cam)
-    cam.location = mathutils.Vector((3.0, 4.0, 1.5))
+    arm.scale = (1.0, 1.0, 1.7)
     bpy.context.view_layer.update()
-    clip = build_clip("walk")
-    key_motion_on(arm, clip.deltas, clip.root, facing=facing_for_camera(arm, cam, azimuth))
-    bpy.context.scene.frame_set(1)
-    world = arm.matrix_world
-    left = (world @ arm.pose.bones["UpperLeg.L"].head) - (world @ arm.pose.bones["UpperLeg.R"].head)
-    left.z = 0
-    front = mathutils.Vector((left.y, -left.x, 0.0)).normalized()  # left turned by -90°
-    to_cam = cam.location - world @ arm.pose.bones["Hips"].head
-    to_cam.z = 0
-    angle = np.degrees(front.xy.angle_signed(to_cam.xy.normalized()))
-    # angle_signed is clockwise-positive; the ring's azimuth turns towards the left (counter-clockwise).
-    assert (-angle - azimuth + 180) % 360 - 180 == pytest.approx(0.0, abs=3.0)
+    with pytest.raises(InputError, match=r"is scaled unevenly \(1, 1, 1.7\): apply its scale"):
+        capture_onto(str(tmp_path / "none.avi"), str(capture_db), arm.name)
 
 
 def test_segments_as_nla_strips(blend, tmp_path):
@@ -232,7 +265,7 @@ def test_segments_as_nla_strips(blend, tmp_path):
             Segment("still", 50, 59, 0.0, 1.0, True, None, ()),
             Segment("fall", 60, 129, 0.4, 1.0, True, (90.0, 0.0), ())]
     for _ in range(2):  # re-running replaces the strips
-        report = key_segments(arm, segs, 25.0, 130, nla=True)
+        report = key_segments(arm, segs, {"fps": 25.0, "frame_count": 130}, nla=True)
     tracks = [t for t in arm.animation_data.nla_tracks]
     assert [t.name for t in tracks] == ["EM_capture_00_walk", "EM_capture_01_fall"]
     strips = [t.strips[0] for t in tracks]
@@ -265,7 +298,8 @@ def test_bone_map_presets_round_trip_and_drive_keying(blend, tmp_path):
 
     partial = {k: v for k, v in TARGET_MAPS["unity_quaternius"].items()
                if not k.startswith(("Shoulder", "Hand"))}
-    report = key_segments(arm, [Segment("walk", 0, 36, 0.3, 1.0, True, (0.0, 0.0), ())], 30.0, 37,
+    report = key_segments(arm, [Segment("walk", 0, 36, 0.3, 1.0, True, (0.0, 0.0), ())],
+                          {"fps": 30.0, "frame_count": 37},
                           mapping=partial)
     assert report["bone_map"] == "custom"
     paths = {fc.data_path for fc in _fcurves(arm.animation_data)}
@@ -305,3 +339,60 @@ def test_bvh_export_bad_input(blend, tmp_path):
         export_bvh("Nope", tmp_path / "a.bvh")
     out = export_bvh(arm, tmp_path / "walk.bvh", 1, 37)
     assert "Frames: 37" in out.read_text()
+
+
+def test_a_rigify_rig_is_keyed_through_its_controls(blend):
+    """Rigify's deform bones follow its controls: keyed there, they would not move at all."""
+    import addon_utils
+
+    from eigenmotion.addon.services.keying import key_motion_on, target_skeleton
+    from eigenmotion.addon.services.rigify_controls import CONTROLS, LEVELS
+    from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS, transfer
+
+    bpy = blend
+    assert sorted(CONTROLS) == sorted(c for level in LEVELS for c in level)
+    addon_utils.enable("rigify", default_set=True)
+    bpy.ops.object.armature_human_metarig_add()
+    meta = bpy.context.object
+    bpy.ops.pose.rigify_generate()
+    rig = next(o for o in bpy.data.objects if o.type == "ARMATURE" and o is not meta)
+    bpy.data.objects.remove(meta)
+    clip = build_clip("walk")
+    action, preset = key_motion_on(rig, clip.deltas, clip.root)
+    assert preset == "rigify (controls)"
+    paths = {fc.data_path for fc in _fcurves(rig.animation_data)}
+    assert 'pose.bones["thigh_fk.L"].rotation_quaternion' in paths
+    assert not any("DEF-" in p for p in paths)
+    assert all(rig.pose.bones[s]["IK_FK"] == 1.0 for s in ("thigh_parent.L", "upper_arm_parent.R"))
+    # Oracle: every deform bone points where the same motion aims it on a plain rig.
+    skeleton = target_skeleton(rig)[0]
+    wanted, _ = transfer(clip.deltas, clip.root, skeleton, TARGET_MAPS["rigify"])
+    scene = bpy.context.scene
+    start = None
+    for f in range(1, clip.n_frames + 1, 6):
+        scene.frame_set(f)
+        for name in ("DEF-thigh.L", "DEF-shin.R", "DEF-upper_arm.R", "DEF-forearm.L",
+                     "DEF-spine.003", "DEF-spine.006"):
+            rest_y = np.array(rig.data.bones[name].matrix_local)[:3, 1]
+            want = wanted[f - 1, skeleton.names.index(name)] @ rest_y
+            got = np.array(rig.pose.bones[name].matrix)[:3, 1]
+            assert np.degrees(np.arccos(np.clip(want @ got / np.linalg.norm(got), -1, 1))) < 1.0
+        hips = np.array(rig.pose.bones["DEF-spine"].head)
+        start = hips if start is None else start
+    assert np.linalg.norm(hips - start) > 1.0      # the rig walks (deform bones travel)
+
+
+@pytest.mark.parametrize("cyclic", [False, True])
+def test_a_user_action_loops_when_blender_calls_it_cyclic(blend, cyclic):
+    from eigenmotion.addon.services import avatar
+    from eigenmotion.addon.services.action_clips import sample_action
+    from eigenmotion.addon.services.database_build import ASSET_BLEND
+
+    bpy = blend
+    avatar.open_bundled_avatar(ASSET_BLEND)
+    mine = bpy.data.actions["EM_walk"].copy()
+    mine.name = "my_walk"
+    mine.use_cyclic = cyclic
+    clip = sample_action(mine)
+    assert clip.spec.loops is cyclic and clip.spec.id == "my_walk"
+    assert clip.n_frames == build_clip("walk").n_frames

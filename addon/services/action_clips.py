@@ -5,7 +5,9 @@ A database entry names the action capture keys for it: a library action
 rig in the open file — one the user keyed or imported for a motion taught from
 footage. Such an action is played on a temporary copy of the rig and read back
 as world rotations and a hips path, so any rotation mode, constraint or IK in
-it is honoured.
+it is honoured. Such an action is one-shot (played at its own speed, then
+held) unless its Blender "Cyclic Animation" flag is on (``Action.use_cyclic``):
+then it loops at the footage's pace.
 """
 
 import bpy
@@ -48,8 +50,11 @@ def sample_action(action):
         scene.frame_set(frame)
     meta = action.get("eigenmotion")
     fps = float(meta["fps"]) if meta and "fps" in meta else scene.render.fps / scene.render.fps_base
-    return MotionClip(MotionSpec(action.name, action.name, "action of the open file", n / fps),
-                      deltas, root, fps)
+    # Blender's own "Cyclic Animation" flag says a user action loops (a gait, a wave):
+    # capture then plays it at the footage's pace; otherwise it is one-shot.
+    cyclic = bool(getattr(action, "use_cyclic", False))
+    return MotionClip(MotionSpec(action.name, action.name, "action of the open file", n / fps,
+                                 loops=cyclic, root_motion=cyclic), deltas, root, fps)
 
 
 def clip_resolver(entries):

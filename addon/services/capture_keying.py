@@ -12,20 +12,30 @@ from ...core.errors import InputError
 from ...core.footage.service import iter_capture_video
 from ...core.jobs import drive
 from ...core.method.database import MotionDatabase
+from ...core.params import FollowParams
 from ...core.transfer.avatar_to_character import TARGET_MAPS, detect_target_map
-from ...core.transfer.timeline import bake_segments, library_clip, warp_clip
-from . import keying
+from ...core.transfer.performer import check_follow_params, follow_performer
+from ...core.transfer.timeline import library_clip
+from . import footage_scene, keying
 from .action_clips import clip_resolver
 
+SCENE_FIRST = 1   # scene frame of footage frame 0 (Blender's first frame)
 
-def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None, nla=False,
-                 blend_frames=4, mapping=None, clip_for=library_clip):
-    """Bake segments into one avatar motion, time-warp it to the scene and key it on ``arm``.
+
+def key_segments(arm, segments, doc, first_frame=0, mapping_name=None, nla=False, blend_frames=4,
+                 mapping=None, clip_for=library_clip, follow=None):
+    """Key the performance of ``segments`` on ``arm``, following the person in the footage.
+
+    ``doc`` is the capture document (fps, frame_count, and for following the
+    person its size and track: :func:`...core.transfer.performer.follow_performer`).
+    Footage frame N is keyed on scene frame ``SCENE_FIRST + N`` at the footage's
+    frame rate; with a fitted camera the footage is put behind a matching scene
+    camera (:func:`.footage_scene.show_footage`) that stands where it sees the
+    character's first position as the footage saw the person.
 
     With ``nla`` each keyed segment becomes its own action on an NLA strip
     (one track per segment, later ones above, each blending in over
     ``blend_frames`` and holding its last pose); otherwise one baked action.
-
     ``mapping`` (avatar → character bone) overrides the detected preset;
     ``clip_for`` chooses each segment's 3D motion (see
     :func:`.action_clips.clip_resolver`).
@@ -37,49 +47,63 @@ def key_segments(arm, segments, fps, n_frames, first_frame=0, mapping_name=None,
     else:
         mapping_name = mapping_name or detect_target_map(b.name for b in arm.data.bones)
         mapping = TARGET_MAPS[mapping_name]
-    deltas, root, keyed = bake_segments(segments, n_frames, first_frame=first_frame,
-                                        clip_for=clip_for)
-    if not keyed:
-        raise InputError("no segment matched a motion with a 3D action to key (all still, "
-                         "unknown, or matched entries whose action is not in this file)")
+    keying.check_uniform_scale(arm)
+    followed = follow_performer(doc, segments, clip_for, first_frame, follow)
+    perf = followed.performance
     scene = bpy.context.scene
-    scene_fps = scene.render.fps / scene.render.fps_base
-    n_scene = max(1, int(round(deltas.shape[0] * scene_fps / fps)))
-    if n_scene != deltas.shape[0]:
-        deltas, root = warp_clip(deltas, root, n_scene)
-    facing = None
-    if scene.camera is not None:
-        # Seen from the scene camera as the matched ring camera saw the avatar.
-        views = [(s.end_frame - s.start_frame, s.view) for s in segments
-                 if s.view is not None and s.motion in {k[0] for k in keyed}]
-        if views:
-            facing = keying.facing_for_camera(arm, scene.camera, max(views)[1][0])
-    if nla:
-        _to_nla(arm, deltas, root, keyed, mapping, facing, scene.frame_start, scene_fps / fps,
-                first_frame, blend_frames)
-        name = f"{len(keyed)} NLA strips"
+    footage_scene.set_frame_rate(scene, doc["fps"])
+    frame_start = SCENE_FIRST + first_frame
+    floor, facing, root = None, None, perf.root.copy()
+    if followed.camera is not None:
+        floor = perf.root[:, :2] - perf.root[0, :2]
+        facing = perf.facing
+        hips = keying.target_skeleton(arm)[0]
+        hips_xy = hips.heads[hips.names.index(mapping["Hips"]), :2]
+        location = (*(hips_xy - perf.root[0, :2]), keying.floor_level(arm) + followed.camera.height)
+        footage_scene.show_footage(scene, doc["video"], doc["size"], SCENE_FIRST,
+                                   followed.camera, location)
     else:
-        name = keying.key_motion_on(arm, deltas, root, mapping, frame_start=scene.frame_start,
-                                    facing=facing)[0].name
-    scene.frame_end = scene.frame_start + n_scene - 1
-    return {"action": name, "bone_map": mapping_name, "facing": facing,
-            "frames": (scene.frame_start, scene.frame_end), "keyed": keyed}
+        root[:, :2] -= root[0, :2]
+    if nla:
+        _to_nla(arm, perf, root, floor, facing, mapping, frame_start, first_frame, blend_frames)
+        name = f"{len(perf.keyed)} NLA strips"
+    else:
+        name = keying.key_motion_on(arm, perf.deltas, root, mapping, frame_start=frame_start,
+                                    facing=facing, floor=floor)[0].name
+    scene.frame_start, scene.frame_end = frame_start, frame_start + perf.deltas.shape[0] - 1
+    camera = followed.camera
+    return {"action": name, "bone_map": mapping_name, "keyed": perf.keyed,
+            "frames": (scene.frame_start, scene.frame_end),
+            "camera": None if camera is None else {
+                "height_m": round(camera.height, 3), "pitch_deg": round(camera.pitch_deg, 2),
+                "lens_mm": round(camera.lens_mm, 2)},
+            "note": followed.note}
 
 
-def _to_nla(arm, deltas, root, keyed, mapping, facing, frame_start, ratio, first_frame, blend):
+def camera_summary(report):
+    """One line on the footage camera of a keying report (what the user is told)."""
+    cam = report["camera"]
+    if cam is None:
+        return f"keyed in place, no footage camera: {report['note']}"
+    return (f"footage camera {cam['height_m']:.2f} m high, tilted {cam['pitch_deg']:.1f}°, "
+            f"{cam['lens_mm']:.1f} mm")
+
+
+def _to_nla(arm, perf, root, floor, facing, mapping, frame_start, first_frame, blend):
     """One NLA strip per keyed segment, replacing any earlier capture result."""
     ad = arm.animation_data_create()
     for track in [t for t in ad.nla_tracks if t.name.startswith(keying.CAPTURE_ACTION)]:
         ad.nla_tracks.remove(track)
     for old in [a for a in bpy.data.actions if a.name.startswith(keying.CAPTURE_ACTION + "_")]:
         bpy.data.actions.remove(old)
-    for i, (motion, a, b) in enumerate(keyed):
-        s0 = int(round((a - first_frame) * ratio))
-        s1 = max(s0, int(round((b - first_frame + 1) * ratio)) - 1)
+    for i, (motion, a, b) in enumerate(perf.keyed):
+        s0, s1 = a - first_frame, b - first_frame
+        part = slice(s0, s1 + 1)
         name = f"{keying.CAPTURE_ACTION}_{i:02d}_{motion}"
-        action, _ = keying.key_motion_on(arm, deltas[s0:s1 + 1], root[s0:s1 + 1], mapping,
-                                         action_name=name, frame_start=frame_start + s0,
-                                         facing=facing)
+        action, _ = keying.key_motion_on(
+            arm, perf.deltas[part], root[part], mapping, action_name=name,
+            frame_start=frame_start + s0, facing=None if facing is None else facing[part],
+            floor=None if floor is None else floor[part])
         ad.action = None
         track = ad.nla_tracks.new()
         track.name = name
@@ -92,7 +116,7 @@ def _to_nla(arm, deltas, root, keyed, mapping, facing, frame_start, ratio, first
 
 
 def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None,
-                      nla=False, mapping=None, previews=False):
+                      nla=False, mapping=None, previews=False, follow=None):
     """Step by step (yields :class:`~...core.jobs.Progress`); returns (doc, segments, report).
 
     Closing the generator early cancels before anything is keyed.
@@ -101,7 +125,9 @@ def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, 
     if arm is None or arm.type != "ARMATURE":
         raise InputError(f"{armature!r} is not an armature object in this file")
     mapping_name = None
-    if mapping is None:  # fail before the work
+    keying.check_uniform_scale(arm)   # fail before the work
+    follow = check_follow_params(follow or FollowParams())
+    if mapping is None:
         mapping_name = detect_target_map(b.name for b in arm.data.bones)
     else:
         missing = sorted(set(mapping.values()) - {b.name for b in arm.data.bones})
@@ -113,9 +139,8 @@ def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, 
         doc, segments = yield from iter_capture_video(video, db, start=start, end=end,
                                                       plate=plate, threshold=threshold,
                                                       previews=previews)
-        report = key_segments(arm, segments, doc["fps"], doc["frame_count"] - start, start,
-                              mapping_name, nla=nla, mapping=mapping,
-                              clip_for=clip_resolver(db.entries))
+        report = key_segments(arm, segments, doc, start, mapping_name, nla=nla,
+                              mapping=mapping, clip_for=clip_resolver(db.entries), follow=follow)
     finally:
         if db is not database:
             db.close()
@@ -123,15 +148,17 @@ def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, 
 
 
 def capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None,
-                 progress=None, nla=False, mapping=None):
+                 progress=None, nla=False, mapping=None, follow=None):
     """Capture ``video`` and key the recognised motion onto the armature named ``armature``.
 
     Returns
     -------
     (dict, list of Segment, dict)
         The capture JSON document, the segments, and a keying report:
-        ``action``, ``bone_map``, ``frames`` (scene frame range) and
-        ``keyed`` (the segments keyed with a library clip).
+        ``action``, ``bone_map``, ``frames`` (scene frame range), ``keyed``
+        (the segments keyed with a clip), ``camera`` (the fitted footage
+        camera's height, pitch and lens, or None) and ``note`` (why there is
+        no camera, else "").
     """
     return drive(iter_capture_onto(video, database, armature, start, end, plate, threshold, nla,
-                                   mapping), progress)
+                                   mapping, follow=follow), progress)

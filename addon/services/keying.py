@@ -11,6 +11,7 @@ import numpy as np
 from ...core.errors import InputError
 from ...core.rotations import local_quaternions
 from ...core.transfer.avatar_to_character import TARGET_MAPS, TargetSkeleton, detect_target_map, transfer
+from . import rigify_controls
 from .action_api import assign_action, new_fcurve_maker, set_keys
 
 CAPTURE_ACTION = "EM_capture"
@@ -31,10 +32,11 @@ def target_skeleton(arm):
 
 
 def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, frame_start=1,
-                  facing=None):
+                  facing=None, floor=None):
     """Retarget an avatar motion onto ``arm`` and key it as ``action_name`` (replaced if present).
 
-    ``facing`` (radians, world) turns the character, see
+    ``facing`` (radians, world, one or per frame) turns the character and
+    ``floor`` (T, 2) is the hips' world floor offset from rest per frame, see
     :func:`..core.transfer.avatar_to_character.transfer`.
 
     Returns
@@ -47,7 +49,7 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
         mapping = TARGET_MAPS[key]
     else:
         key = "custom"
-    rot_w, hips_w = transfer(deltas, root, skeleton, mapping, facing=facing)
+    rot_w, hips_w = transfer(deltas, root, skeleton, mapping, facing=facing, floor=floor)
     rest = []
     for b in arm.data.bones:
         r = np.array(b.matrix_local)[:3, :3]
@@ -55,12 +57,30 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
         rest.append(u @ vt)  # drop any scale in the rest matrix
     rest = np.array(rest)
     rot_a = np.einsum("ij,tbjk,kl->tbil", q.T, rot_w, q)   # world → armature axes
+    offset_a = hips_w @ q / scale          # world offset → armature axes and units
     old = bpy.data.actions.get(action_name)
     if old is not None:
         bpy.data.actions.remove(old)
     action = bpy.data.actions.new(action_name)
     slot, new_fcurve = new_fcurve_maker(action, arm)
     frames = np.arange(frame_start, frame_start + deltas.shape[0], dtype=np.float64)
+    if rigify_controls.is_rigify(arm) and key == "rigify":
+        # Rigify's deform bones follow its controls: key those, or nothing moves.
+        channels = rigify_controls.control_channels(arm, rot_a, offset_a, skeleton.names, rest)
+        key = "rigify (controls)"
+    else:
+        channels = _bone_channels(arm, skeleton, mapping, rot_a, rest, offset_a)
+    for bone, path, values in channels:
+        for c in range(values.shape[1]):
+            set_keys(new_fcurve, f'pose.bones["{bone}"].{path}', c, bone, frames, values[:, c])
+    action.use_fake_user = True
+    assign_action(arm, action, slot)
+    return action, key
+
+
+def _bone_channels(arm, skeleton, mapping, rot_a, rest, offset_a):
+    """(bone, property, values (T, k)) of the mapped bones: their quaternions, and the hips'
+    location."""
     keyed = set(mapping.values())
     # What each bone will actually do: its own rotation if keyed, else its parent's
     # (an unkeyed bone keeps its rest pose relative to the parent; a root stays put).
@@ -71,23 +91,45 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
             actual[:, i] = rot_a[:, i]
         else:
             actual[:, i] = actual[:, p] if p >= 0 else np.eye(3)
+    channels = []
     for i, bone in enumerate(arm.data.bones):
         if bone.name not in keyed:
             continue
         p = skeleton.parents[i]
         local = local_quaternions(rot_a[:, i], actual[:, p] if p >= 0 else None, rest[i])
         arm.pose.bones[bone.name].rotation_mode = "QUATERNION"
-        path = f'pose.bones["{bone.name}"].rotation_quaternion'
-        for c in range(4):
-            set_keys(new_fcurve, path, c, bone.name, frames, local[:, c])
+        channels.append((bone.name, "rotation_quaternion", local))
     hips = mapping["Hips"]
-    offset_a = hips_w @ q / scale          # world offset → armature axes and units
-    loc = offset_a @ rest[skeleton.names.index(hips)]
-    for c in range(3):
-        set_keys(new_fcurve, f'pose.bones["{hips}"].location', c, hips, frames, loc[:, c])
-    action.use_fake_user = True
-    assign_action(arm, action, slot)
-    return action, key
+    channels.append((hips, "location", offset_a @ rest[skeleton.names.index(hips)]))
+    return channels
+
+
+def check_uniform_scale(arm):
+    """Refuse an armature whose object scale differs between axes: keyed rotations and a
+    hips path in such a space shear the character (feet far under the floor)."""
+    m3 = np.array(arm.matrix_world)[:3, :3]
+    scale = np.linalg.norm(m3, axis=0)
+    if scale.max() - scale.min() > 1e-4 * scale.max():
+        raise InputError(f"armature {arm.name!r} is scaled unevenly ({', '.join(f'{v:g}' for v in scale)}): "
+                         "apply its scale (Object › Apply › Scale) or make it uniform first")
+
+
+def floor_level(arm):
+    """World height of the character's floor: the lowest rest vertex of the meshes the
+    armature deforms (its soles, whatever its feet are like), else its lowest joint."""
+    lowest = []
+    for obj in bpy.data.objects:
+        if obj.type != "MESH" or not len(obj.data.vertices):
+            continue
+        if not any(m.type == "ARMATURE" and m.object == arm for m in obj.modifiers):
+            continue
+        co = np.empty(len(obj.data.vertices) * 3)
+        obj.data.vertices.foreach_get("co", co)
+        world = np.array(obj.matrix_world)
+        lowest.append(float((co.reshape(-1, 3) @ world[:3, :3].T + world[:3, 3])[:, 2].min()))
+    if lowest:
+        return min(lowest)
+    return float(target_skeleton(arm)[0].heads[:, 2].min())
 
 
 def facing_for_camera(arm, camera, azimuth_deg):

@@ -6,6 +6,7 @@ import bpy
 
 from ...core.errors import InputError
 from ...core.footage.video import read_plate
+from ...core.params import FollowParams
 from ..services import capture_keying
 from . import preferences, segment_list
 from .bone_map_operators import settings_map
@@ -21,6 +22,12 @@ def footage_path(settings):
     if not settings.footage_path:
         raise InputError("Choose the footage (a video file, an image folder or a Movie Clip)")
     return bpy.path.abspath(settings.footage_path)
+
+
+def follow_params(s):
+    """The capture settings' :class:`~...core.params.FollowParams`."""
+    return FollowParams(s.person_height, s.field_of_view, s.camera_height,
+                        s.camera_pitch if s.use_camera_pitch else None)
 
 
 def _inputs(context):
@@ -39,7 +46,8 @@ def _inputs(context):
     return {"video": video,
             "database": database, "armature": s.target.name,
             "start": s.start, "end": end, "plate": plate, "nla": s.use_nla,
-            "mapping": settings_map(settings.bone_map), "previews": True}
+            "mapping": settings_map(settings.bone_map), "previews": True,
+            "follow": follow_params(s)}
 
 
 class EIGENMOTION_OT_capture_footage(JobOperator, bpy.types.Operator):
@@ -58,10 +66,11 @@ class EIGENMOTION_OT_capture_footage(JobOperator, bpy.types.Operator):
     def finish(self, context, result):
         doc, segments, report = result
         s = context.scene.eigenmotion.capture
-        segment_list.store_segments(s, segments, doc["fps"], doc["frame_count"])
+        segment_list.store_segments(s, segments, doc)
         segment_list.store_previews(segments, doc["database"])
         s.status = (f"{len(segments)} segments, {len(report['keyed'])} keyed onto "
-                    f"{s.target.name} (bone map {report['bone_map']})")
+                    f"{s.target.name} (bone map {report['bone_map']}); "
+                    + capture_keying.camera_summary(report))
         return f"Captured: {s.status}"
 
 
@@ -81,10 +90,11 @@ class EIGENMOTION_OT_rekey_segments(ReportingOperator, bpy.types.Operator):
         if s.target is None:
             raise InputError("Choose the character armature to key")
         segments = segment_list.segments_from_settings(s)
-        report = capture_keying.key_segments(s.target, segments, s.fps, s.frames - s.start,
-                                             s.start, nla=s.use_nla,
-                                             mapping=settings_map(context.scene.eigenmotion.bone_map))
-        s.status = f"re-keyed {len(report['keyed'])} segments onto {s.target.name}"
+        report = capture_keying.key_segments(
+            s.target, segments, segment_list.footage_doc(s), s.start, nla=s.use_nla,
+            mapping=settings_map(context.scene.eigenmotion.bone_map), follow=follow_params(s))
+        s.status = (f"re-keyed {len(report['keyed'])} segments onto {s.target.name}; "
+                    + capture_keying.camera_summary(report))
         return s.status
 
 

@@ -190,7 +190,29 @@ class EIGENMOTION_PT_bone_map(_EigenmotionPanel, bpy.types.Panel):
             layout.label(text="Empty: the preset that fits the character is used", icon="INFO")
 
 
+class EIGENMOTION_PT_footage_camera(_EigenmotionPanel, bpy.types.Panel):
+    """How keying places the character: the footage's camera, fitted or given."""
+
+    bl_idname = "EIGENMOTION_PT_footage_camera"
+    bl_label = "Footage Camera"
+    bl_parent_id = "EIGENMOTION_PT_capture"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        s = context.scene.eigenmotion.capture
+        layout.use_property_split = True
+        layout.prop(s, "person_height")
+        layout.prop(s, "field_of_view")
+        layout.prop(s, "camera_height")
+        row = layout.row(heading="Tilt")
+        row.prop(s, "use_camera_pitch", text="")
+        sub = row.row()
+        sub.active = s.use_camera_pitch
+        sub.prop(s, "camera_pitch", text="")
+
+
 CLASSES = (EIGENMOTION_PT_main, EIGENMOTION_PT_database, EIGENMOTION_UL_takes,
            EIGENMOTION_PT_add_footage, EIGENMOTION_PT_build,
            EIGENMOTION_UL_segments, EIGENMOTION_PT_capture, EIGENMOTION_UL_bone_map,
-           EIGENMOTION_PT_bone_map)
+           EIGENMOTION_PT_bone_map, EIGENMOTION_PT_footage_camera)

@@ -19,10 +19,10 @@ from bpy.props import (
 )
 
 from ...core.avatar.motion_library import MOTION_IDS, motion_spec
-from ...core.params import VARIANTS, RingParams, TemplateParams
+from ...core.params import VARIANTS, FollowParams, RingParams, TemplateParams
 from ...core.transfer.avatar_to_character import TARGET_MAPS
 
-_RING, _TEMPLATE = RingParams(), TemplateParams()
+_RING, _TEMPLATE, _FOLLOW = RingParams(), TemplateParams(), FollowParams()
 
 # Item lists built once: Blender warns that lists returned fresh from a callback misbehave.
 MOTION_ITEMS = tuple([(m, motion_spec(m).label, motion_spec(m).description) for m in MOTION_IDS]
@@ -164,8 +164,27 @@ class EIGENMOTION_PG_capture(bpy.types.PropertyGroup):
     use_nla: BoolProperty(name="NLA Strips", default=False,
                           description="One NLA strip per segment, blending in, instead of one "
                                       "baked action")
+    person_height: FloatProperty(
+        name="Person Height", default=_FOLLOW.person_height, min=0.5, max=2.5, unit="LENGTH",
+        description="Height of the person in the footage: the scale of the matched camera")
+    field_of_view: FloatProperty(
+        name="Field of View", default=_FOLLOW.field_of_view, min=1.0, max=170.0,
+        description="Horizontal field of view of the footage's camera (deg); the default suits "
+                    "an unknown phone, webcam or CCTV camera")
+    camera_height: FloatProperty(
+        name="Camera Height", default=_FOLLOW.camera_height, min=0.0, unit="LENGTH",
+        description="Height of the footage's camera above the floor; 0: from the person's height")
+    use_camera_pitch: BoolProperty(
+        name="Set Camera Tilt", default=False,
+        description="Give the camera's downward tilt instead of fitting it to the footage")
+    camera_pitch: FloatProperty(name="Camera Tilt", default=15.0, min=-60.0, max=89.0,
+                                description="Downward tilt of the footage's camera (deg)")
     fps: FloatProperty(name="Footage fps", default=0.0)
     frames: IntProperty(name="Footage frames", default=0)
+    footage_doc: StringProperty(
+        name="Footage Track", default="",
+        description="The last capture's footage, frame rate, size and person track (JSON), "
+                    "which re-keying follows")
     segments: CollectionProperty(type=EIGENMOTION_PG_segment)
     segment_index: IntProperty(name="Segment", default=0)
     status: StringProperty(name="Capture Status", default="")

@@ -6,6 +6,8 @@ copies them into the scene settings (where the list and re-keying read them)
 and turns their preview pictures into Blender images.
 """
 
+import json
+
 import bpy
 import numpy as np
 
@@ -30,8 +32,11 @@ def store_previews(segments, database_path):
             image.pack()
 
 
-def store_segments(settings, segments, fps, n_frames):
-    """Mirror captured segments into the capture settings (for the panel and re-keying)."""
+def store_segments(settings, segments, doc):
+    """Mirror captured segments and the capture document's footage (its frame rate, size
+    and person track) into the capture settings, for the panel and re-keying."""
+    fps, n_frames = doc["fps"], doc["frame_count"]
+    settings.footage_doc = json.dumps({k: v for k, v in doc.items() if k != "segments"})
     settings.segments.clear()
     for seg in segments:
         item = settings.segments.add()
@@ -53,3 +58,9 @@ def segments_from_settings(settings):
         out.append(Segment(motion, item.start_frame, item.end_frame, item.distance, threshold,
                            item.accepted or item.use_override, (item.azimuth, item.elevation), ()))
     return out
+
+
+def footage_doc(settings):
+    """The capture document re-keying follows (its segments come from the list)."""
+    doc = json.loads(settings.footage_doc) if settings.footage_doc else {}
+    return {**doc, "fps": settings.fps, "frame_count": settings.frames}

@@ -46,6 +46,7 @@ class MotionSpec:
     ground: str = "feet"
     plant_until: float = float("inf")
     variant_of: str = ""   # a variant's motion: capture answers it (a fall forward is a fall)
+    steps: int = 0         # steps in one play of a cyclic clip (0: not a gait)
 
     @property
     def motion(self):
@@ -161,7 +162,7 @@ SPECS = {s.id: s for s in (
        plant_until=2.0),
     _M("cover_head", "Cover head", "Both hands over the head, ducking.", 2.0),
     _M("walk", "Walk", "One walking cycle (two steps), travelling forward (-y); loops.", 1.2,
-       loops=True, root_motion=True),
+       loops=True, root_motion=True, steps=2),
     _M("fall", "Fall", "Lose balance, knees buckle, collapse sideways and lie on the floor.", 2.8,
        ground="body", plant_until=0.5),
     _M("fall_forward", "Fall forward", "Trip, stagger a step, catch the floor with the hands and "
@@ -174,9 +175,9 @@ SPECS = {s.id: s for s in (
        "the floor (the seat is not modelled).", 2.8, ground="body", plant_until=0.45,
        variant_of="fall"),
     _M("walk_slow", "Walk slowly", "One unhurried walking cycle (two steps); loops.", 1.6,
-       loops=True, root_motion=True, variant_of="walk"),
+       loops=True, root_motion=True, variant_of="walk", steps=2),
     _M("run", "Run", "Two running cycles (four strides), travelling forward (-y); loops.", 1.4,
-       loops=True, root_motion=True),
+       loops=True, root_motion=True, steps=4),
     _M("jump", "Jump", "Crouch, jump up with arms swinging overhead, land and recover.", 1.7),
     _M("wave_one_hand", "Wave one hand", "Raise the right hand and wave, then lower it.", 2.4),
     _M("wave_both_hands", "Wave both hands", "Both hands raised overhead, waving side to side.", 2.4),

@@ -26,6 +26,7 @@ from ..params import CaptureParams
 from .decoder import decode_segments
 from .frame_costs import FrameCosts
 from .previews import thumbnail
+from .track import TrackRecorder
 from .windows import WindowCutter, WindowPlan
 
 __all__ = ["Segment", "WindowMatch", "CaptureAnalyzer", "segments_to_json"]
@@ -135,6 +136,7 @@ class CaptureAnalyzer:
         self.last = None
         self.windows = []
         self.saw_person = False
+        self._track = TrackRecorder()
 
     @property
     def template(self):
@@ -154,8 +156,13 @@ class CaptureAnalyzer:
         cut = self._cutter.push(index, mask)
         self.first, self.last = self._cutter.first, self._cutter.last
         self.saw_person |= bool((mask > 0).any())
+        self._track.push(index, mask)
         if cut:
             self._match(cut)
+
+    def track(self):
+        """Where the person was in each frame fed (:class:`~.track.PersonTrack`)."""
+        return self._track.track()
 
     def _match(self, cut):
         """Match the windows that end at one frame (still and empty ones are "still", a
@@ -261,7 +268,14 @@ def _distance_to(window, motion):
     return found.get(motion, max(found.values(), default=np.inf))
 
 
-def segments_to_json(video, fps, frame_count, database_path, segments):
-    """The capture JSON document (see the README for the contract)."""
-    return {"video": str(video), "fps": float(fps), "frame_count": int(frame_count),
-            "database": str(database_path), "segments": [s.to_json() for s in segments]}
+def segments_to_json(video, fps, frame_count, database_path, segments, track=None, size=None):
+    """The capture JSON document (see the README for the contract); ``track`` (a
+    :class:`~.track.PersonTrack`) and the footage's ``size`` (width, height) in pixels
+    are what keying follows the performer with."""
+    doc = {"video": str(video), "fps": float(fps), "frame_count": int(frame_count),
+           "database": str(database_path), "segments": [s.to_json() for s in segments]}
+    if size is not None:
+        doc["size"] = [int(size[0]), int(size[1])]
+    if track is not None:
+        doc["track"] = track.to_json()
+    return doc

@@ -34,7 +34,9 @@ def iter_capture_video(video, database, start=0, end=None, plate=None, threshold
     if decoded == 0:
         raise InputError(f"{video}: zero frames decoded in the range {start}-{end}")
     segments = analyzer.segments()
-    return segments_to_json(video, info.fps, decoded, db.path or "", segments), segments
+    doc = segments_to_json(video, info.fps, decoded, db.path or "", segments,
+                           analyzer.track(), (info.width, info.height))
+    return doc, segments
 
 
 def capture_video(video, database, start=0, end=None, plate=None, threshold=None,

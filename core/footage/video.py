@@ -15,7 +15,8 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["FootageInfo", "open_footage", "iter_frames", "sample_frames", "read_plate", "to_width"]
+__all__ = ["FootageInfo", "open_footage", "iter_frames", "sample_frames", "read_plate", "to_width",
+           "sequence_files"]
 
 PREFETCH = 4   # video frames decoded ahead on a thread (see iter_frames)
 # Decoding ahead pays where a frame takes longer to decode than to hand over between
@@ -38,7 +39,8 @@ class FootageInfo:
     is_sequence: bool
 
 
-def _sequence_files(folder):
+def sequence_files(folder):
+    """The image files of a sequence folder (pathlib.Path), in frame order."""
     files = sorted(p for p in folder.iterdir() if p.suffix.lower() in _IMAGE_SUFFIXES)
     if not files:
         raise InputError(f"{folder}: folder holds no images ({', '.join(sorted(_IMAGE_SUFFIXES))})")
@@ -63,7 +65,7 @@ def open_footage(path, fps=None):
     if not path.exists():
         raise InputError(f"{path}: no such video file or image folder")
     if path.is_dir():
-        files = _sequence_files(path)
+        files = sequence_files(path)
         first = cv2.imread(str(files[0]), cv2.IMREAD_COLOR)
         if first is None:
             raise InputError(f"{files[0]}: cannot read this image")
@@ -112,7 +114,7 @@ def iter_frames(path, start=0, end=None, every=1, prefetch=None):
 
 
 def _folder_frames(path, start, end, every):
-    for i, f in enumerate(_sequence_files(path)):
+    for i, f in enumerate(sequence_files(path)):
         if i < start or (end is not None and i > end) or (i - start) % every:
             continue
         img = cv2.imread(str(f), cv2.IMREAD_COLOR)
@@ -190,7 +192,7 @@ def sample_frames(path, start, end, n):
     path = pathlib.Path(path)
     wanted = np.unique(np.linspace(start, end, max(1, int(n))).round().astype(int))
     if path.is_dir():
-        files = _sequence_files(path)
+        files = sequence_files(path)
         return [img for k in wanted if k < len(files)
                 for img in [cv2.imread(str(files[k]), cv2.IMREAD_COLOR)] if img is not None]
     cap = cv2.VideoCapture(str(path))

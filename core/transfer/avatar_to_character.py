@@ -126,7 +126,7 @@ def detect_target_map(bone_names):
     return best
 
 
-def transfer(deltas, root, target, mapping, facing=None):
+def transfer(deltas, root, target, mapping, facing=None, floor=None):
     """World-space rotations of the target's bones, and its hips offset, per frame.
 
     Parameters
@@ -136,9 +136,15 @@ def transfer(deltas, root, target, mapping, facing=None):
     target : TargetSkeleton
     mapping : dict
         Avatar bone → target bone name (a :data:`TARGET_MAPS` preset or a custom map).
-    facing : float, optional
+    facing : float or ndarray of shape (T,), optional
         World angle (radians, from +x towards +y) the character's front should
-        have at its rest orientation; None keeps the target's own rest facing.
+        have, per frame or for the whole motion; None keeps the target's own
+        rest facing.
+    floor : ndarray, shape (T, 2), optional
+        World floor offset (metres) of the hips from their rest position, per
+        frame: the performer's path (:class:`~.timeline.Performance`). It
+        replaces the avatar root's horizontal travel, which is then neither
+        turned nor scaled; the height still comes from the avatar.
 
     Returns
     -------
@@ -185,6 +191,9 @@ def transfer(deltas, root, target, mapping, facing=None):
     legs = [np.linalg.norm(target.heads[mapped[f"UpperLeg.{s}"]] - target.heads[mapped[f"LowerLeg.{s}"]])
             for s in "LR"]
     scale = float(np.mean(legs)) / rig.bone_length("UpperLeg.L")
+    root = np.asarray(root, dtype=np.float64)
+    if floor is not None:
+        root = np.concatenate([np.zeros((T, 2)), root[:, 2:]], axis=1)
     offset = (root @ turn.T) * scale
     # Proportions differ, so put the target's feet where the avatar's are: on the floor
     # when the avatar stands, as high as its soles when it jumps.
@@ -196,11 +205,14 @@ def transfer(deltas, root, target, mapping, facing=None):
     rest_lowest = target.heads[feet, 2].min()
     offset[:, 2] += rest_lowest + soles * scale - lowest
     if facing is not None:
-        # Turn the whole performance about the vertical through the hips.
+        # Turn the performance, frame by frame, about the vertical through the hips.
         front = yaw - np.pi / 2          # the target's rest front (its -y turned by `turn`)
-        spin = yaw_rotation(facing - front)
-        rot = spin @ rot
-        offset = offset @ spin.T
+        spin = np.broadcast_to(yaw_rotation(np.asarray(facing, dtype=np.float64) - front),
+                               (T, 3, 3))
+        rot = np.einsum("tij,tbjk->tbik", spin, rot)
+        offset = np.einsum("tij,tj->ti", spin, offset)
+    if floor is not None:
+        offset[:, :2] = np.asarray(floor, dtype=np.float64)
     return rot, offset
 
 

@@ -1,40 +1,89 @@
-"""Segments → one continuous avatar motion over the footage's frames.
+"""Segments → one continuous avatar performance over the footage's frames.
 
-Each segment's library clip is time-warped onto the segment's frames (start
-pose on its first frame, end pose on its last) — for a one-shot motion, the
-part of it that moves (:func:`~..avatar.motion_library.active_part`: a fall
-without the lying at its end, which the ``still`` segment after it holds);
-``still`` and ``unknown`` segments hold the pose reached so far. The root path is chained so the
-character carries on from where the previous segment left it.
+Footage frame N is performance frame N − ``first_frame``: nothing is
+resampled, so the scene runs at the footage's rate. Each segment's clip is
+placed by the kind of motion it is (issue 16):
+
+* **cyclic** (the library loops it: walk, run): looped, never stretched,
+  at the cadence seen in the footage (:func:`.observed.step_rate`; else the
+  speed seen over the clip's own stride, so the feet keep pace; else the
+  clip's own rate), travelling along the person's floor path, facing the way
+  they go;
+* **one-shot** (fall, sit down, pick up, …): its moving part
+  (:func:`~..avatar.motion_library.active_part`) at its natural speed, sped
+  up or slowed down at most to :data:`ONE_SHOT_RATES` to fit the segment,
+  started where the segment starts and holding its final pose to the end;
+  placed where the person was at the start, facing as the matched view says;
+* **still**: the pose reached so far, held (a fall stays lying);
+* **unknown** or a motion with no 3D clip: a blend from the pose before to
+  the pose after (or either held, at the ends); the bind pose is never keyed.
+
+Where two segments meet, the jump in every bone's rotation, the root and the
+facing fades out over :data:`BLEND_SECONDS` (inertialisation,
+:mod:`.transitions`), so no pose pops.
 """
+
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..avatar import rig
 from ..avatar.motion_library import MOTION_IDS, active_part, build_clip
 from ..errors import InputError
-from ..rotations import continuous_sign, matrix_to_quaternion, quaternion_to_matrix
+from ..rotations import continuous_sign, matrix_to_quaternion, quaternion_to_matrix, yaw_rotation
+from . import observed
+from .transitions import fill_holds, inertialise
 
-__all__ = ["warp_clip", "library_clip", "bake_segments"]
+__all__ = ["Performance", "sample_clip", "library_clip", "bake_performance", "REST_FACING"]
+
+REST_FACING = -np.pi / 2   # the avatar's front at rest (-y), as a world angle from +x
+ONE_SHOT_RATES = (0.8, 1.25)   # a one-shot clip plays at no less and no more than this speed
+CYCLE_RATES = (0.5, 2.0)       # a cycle's cadence against the clip's own
+MIN_TRAVEL_SPEED = 0.2         # m/s: slower than this, the path says nothing about facing
+BLEND_SECONDS = 0.3
 
 
-def warp_clip(deltas, root, n_out):
-    """Resample a clip (T frames) onto ``n_out`` frames, first and last poses kept.
+@dataclass(frozen=True)
+class Performance:
+    """An avatar performance over footage frames.
 
-    Rotations are interpolated as sign-aligned, renormalised quaternions.
+    Attributes
+    ----------
+    deltas : ndarray of float64, shape (n, n_bones, 3, 3)
+        World-delta rotation of every avatar bone, in the avatar's own axes.
+    root : ndarray of float64, shape (n, 3)
+        Hips position: x, y on the floor (world metres, the footage's floor when a
+        path was given), z the clip's height of the hips over its rest height.
+    facing : ndarray of float64, shape (n,)
+        World angle of the avatar's front (radians from +x; :data:`REST_FACING`
+        is its rest facing).
+    keyed : list of (str, int, int)
+        (motion, first, last footage frame) of the segments keyed with a clip.
+    timing : list of dict
+        Per keyed segment: ``motion``, ``rate`` (the clip's speed against its own),
+        ``steps_per_second`` (a gait's cadence, else None) and ``cadence`` (where
+        the rate came from: "footage" steps, the "stride" at the footage's
+        speed, the "clip" itself, or "natural" for a one-shot motion).
     """
-    if n_out < 1:
-        raise InputError(f"cannot warp a clip onto {n_out} frames")
-    T = deltas.shape[0]
-    pos = np.linspace(0.0, T - 1, n_out) if n_out > 1 else np.zeros(1)
+
+    deltas: np.ndarray
+    root: np.ndarray
+    facing: np.ndarray
+    keyed: list
+    timing: list
+
+
+def sample_clip(clip, positions):
+    """Poses of ``clip`` at fractional frame ``positions`` (m,): sign-aligned, renormalised
+    quaternion interpolation of the rotations, linear for the root. Returns
+    (deltas (m, n_bones, 3, 3), root (m, 3))."""
+    pos = np.clip(np.asarray(positions, dtype=np.float64), 0.0, clip.n_frames - 1)
     lo = np.floor(pos).astype(int)
-    hi = np.minimum(lo + 1, T - 1)
-    f = (pos - lo)[:, None, None]
-    q = continuous_sign(matrix_to_quaternion(deltas))
-    qi = q[lo] * (1 - f) + q[hi] * f
+    hi = np.minimum(lo + 1, clip.n_frames - 1)
+    f = (pos - lo)[:, None]
+    q = continuous_sign(matrix_to_quaternion(clip.deltas))
+    qi = q[lo] * (1 - f[:, :, None]) + q[hi] * f[:, :, None]
     qi /= np.linalg.norm(qi, axis=-1, keepdims=True)
-    ri = root[lo] * (1 - f[:, :, 0]) + root[hi] * f[:, :, 0]
-    return quaternion_to_matrix(qi), ri
+    return quaternion_to_matrix(qi), clip.root[lo] * (1 - f) + clip.root[hi] * f
 
 
 def library_clip(segment):
@@ -44,45 +93,180 @@ def library_clip(segment):
     return None
 
 
-def bake_segments(segments, n_frames, first_frame=0, clip_for=library_clip):
-    """Avatar motion for frames ``first_frame .. first_frame + n_frames - 1``.
+def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_clip, path=None,
+                     spread=None, camera_xy=(0.0, 0.0)):
+    """The avatar performance for footage frames ``first_frame .. first_frame + n_frames - 1``.
 
     Parameters
     ----------
     segments : sequence of Segment
-        From :class:`~.capture.CaptureAnalyzer`; segments without a clip
-        (``still``, ``unknown``, motions with no 3D action) hold the last pose.
+        From :class:`~..footage.capture.CaptureAnalyzer`, in order.
     n_frames : int
+    fps : float
+        The footage's frame rate (the performance's).
     clip_for : callable(Segment) -> MotionClip or None
-        The 3D motion to key for a segment (default: the library clip of its motion).
+    path : ndarray, shape (n_frames, 2), optional
+        The person's floor position per frame (:func:`.observed.floor_path`);
+        without it cyclic motions travel at the clip's speed from where the
+        performance is.
+    spread : ndarray, shape (n_frames,), optional
+        The lower legs' spread per frame (:class:`~..footage.track.PersonTrack`), for cadence.
+    camera_xy : (float, float)
+        Where the camera stands on the floor: a matched view's azimuth is read from it.
 
     Returns
     -------
-    deltas : ndarray, shape (n_frames, n_bones, 3, 3)
-    root : ndarray, shape (n_frames, 3)
-    keyed : list of (motion, start, end)
-        The segments that were keyed with a library clip.
+    Performance
     """
-    pose = np.broadcast_to(np.eye(3), (len(rig.BONES), 3, 3)).copy()  # the rest pose
-    deltas = np.empty((n_frames,) + pose.shape)
-    root = np.zeros((n_frames, 3))
-    carry = np.zeros(3)   # horizontal position reached so far
-    height = 0.0
-    keyed = []
+    if n_frames < 1:
+        raise InputError(f"cannot bake a performance of {n_frames} frames")
+    fps = float(fps)
+    state = _Bake(n_frames, fps, path, spread, np.asarray(camera_xy, dtype=np.float64))
+    pieces = []
     for seg in segments:
-        a = max(seg.start_frame - first_frame, 0)
-        b = min(seg.end_frame - first_frame, n_frames - 1)
-        if b < a:
+        a, b = max(seg.start_frame - first_frame, 0), min(seg.end_frame - first_frame, n_frames - 1)
+        if b >= a:
+            pieces.append((seg, a, b, clip_for(seg)))
+    keyed = []
+    for i, (seg, a, b, clip) in enumerate(pieces):
+        if clip is None:
+            state.hold(a, b, seg.motion == "still")
             continue
-        clip = clip_for(seg)
-        if clip is not None:
-            clip = active_part(clip)
-            d, r = warp_clip(clip.deltas, clip.root, b - a + 1)
-            r = r - [r[0, 0], r[0, 1], 0.0] + [carry[0], carry[1], 0.0]
-            deltas[a:b + 1], root[a:b + 1] = d, r
-            pose, carry, height = d[-1], r[-1].copy(), r[-1, 2]
-            keyed.append((seg.motion, seg.start_frame, seg.end_frame))
+        if clip.spec.loops:
+            state.cycle(clip, a, b, seg)
         else:
-            deltas[a:b + 1] = pose
-            root[a:b + 1] = [carry[0], carry[1], height]
-    return deltas, root, keyed
+            # A one-shot clip not over by the segment's end plays on into the held
+            # stretch after it (a fall finishes before the lying is held).
+            spill = b
+            for _, _, after, later in pieces[i + 1:]:
+                if later is not None:
+                    break
+                spill = after
+            state.one_shot(active_part(clip), a, b, seg, spill)
+        keyed.append((seg.motion, seg.start_frame, seg.end_frame))
+    if not keyed:
+        raise InputError("no segment matched a motion with a 3D action to key (all still, "
+                         "unknown, or matched entries whose action is not in this file)")
+    deltas, root, facing = fill_holds(state.deltas, state.root, state.facing, state.holds)
+    blend = max(1, int(round(BLEND_SECONDS * fps)))
+    deltas, root, facing = inertialise(deltas, root, facing, state.boundaries, blend)
+    return Performance(deltas, root, facing, keyed, state.timing)
+
+
+class _Bake:
+    """The performance being filled segment by segment (frames not yet keyed are NaN)."""
+
+    def __init__(self, n, fps, path, spread, camera_xy):
+        from ..avatar import rig
+
+        self.fps, self.camera_xy = fps, camera_xy
+        self.path = None if path is None else np.asarray(path, dtype=np.float64)
+        self.spread = spread
+        self.deltas = np.full((n, len(rig.BONES), 3, 3), np.nan)
+        self.root = np.full((n, 3), np.nan)
+        self.facing = np.full(n, np.nan)
+        self.holds = []        # (first, last, still?) frames to fill from their neighbours
+        self.boundaries = []   # frames where a new clip starts
+        self.played = -1                # last frame a one-shot clip played on to
+        self.timing = []
+        self.where = np.zeros(2)        # floor position reached so far (no path)
+        self.heading = REST_FACING      # facing reached so far
+
+    def hold(self, a, b, still):
+        a = max(a, self.played + 1)     # frames a one-shot clip played on into are kept
+        if a <= b:
+            self.holds.append((a, b, still))
+
+    def cycle(self, clip, a, b, seg):
+        """A looped clip over frames a..b at the observed cadence, on the observed path."""
+        n = b - a + 1
+        duration = (clip.n_frames - 1) / clip.fps
+        travel = clip.root[-1, :2] - clip.root[0, :2]
+        speed = self._speed(a, b)
+        rate, source = None, "clip"
+        if clip.spec.steps and self.spread is not None:
+            seen = observed.step_rate(self.spread[a:b + 1], self.fps)
+            rate, source = (None, source) if seen is None else \
+                (seen / (clip.spec.steps / duration), "footage")
+        if rate is None and speed is not None and np.linalg.norm(travel) > 0:
+            rate, source = speed / (np.linalg.norm(travel) / duration), "stride"
+        rate = float(np.clip(rate if rate is not None else 1.0, *CYCLE_RATES))
+        self._timed(seg, rate, source,
+                    rate * clip.spec.steps / duration if clip.spec.steps else None)
+        phase = (np.arange(n) * rate * clip.fps / self.fps) % (clip.n_frames - 1)
+        deltas, root = sample_clip(clip, phase)
+        # The sway about the clip's straight-line travel; the travel itself is the footage's.
+        sway = root[:, :2] - clip.root[0, :2] - np.outer(phase / (clip.n_frames - 1), travel)
+        facing = self._path_facing(a, b)
+        if self.path is not None:
+            floor = self.path[a:b + 1]
+        else:
+            step = rate * np.linalg.norm(travel) / duration / self.fps
+            along = np.stack([np.cos(facing), np.sin(facing)], axis=1)
+            floor = self.where + np.cumsum(along * step, axis=0) - along[0] * step
+        self._put(a, b, deltas, _turned(sway, facing) + floor, root[:, 2], facing)
+
+    def one_shot(self, clip, a, b, seg, spill):
+        """A clip's moving part from frame a at (about) its natural speed, then its end pose;
+        it may play on to frame ``spill`` (the end of the held stretch after it)."""
+        n = b - a + 1
+        natural = (clip.n_frames - 1) / clip.fps * self.fps + 1   # footage frames it takes
+        rate = float(np.clip(natural / n, *ONE_SHOT_RATES)) if n > 1 else 1.0
+        step = rate * clip.fps / self.fps                          # clip frames a frame
+        n = min(max(n, int(np.ceil((clip.n_frames - 1) / step)) + 1), spill - a + 1)
+        b = a + n - 1
+        self.played = b
+        self._timed(seg, rate, "natural", None)
+        deltas, root = sample_clip(clip, np.arange(n) * step)
+        where = self.path[a] if self.path is not None else self.where
+        facing = np.full(n, self._view_facing(seg, where))
+        moved = _turned(root[:, :2] - root[0, :2], facing)
+        self._put(a, b, deltas, moved + where, root[:, 2], facing)
+
+    def _timed(self, seg, rate, source, steps_per_second):
+        self.timing.append({"motion": seg.motion, "first": seg.start_frame,
+                            "last": seg.end_frame, "rate": rate, "cadence": source,
+                            "steps_per_second": steps_per_second})
+
+    def _put(self, a, b, deltas, floor, height, facing):
+        self.deltas[a:b + 1] = deltas
+        self.root[a:b + 1, :2], self.root[a:b + 1, 2] = floor, height
+        self.facing[a:b + 1] = facing
+        self.where, self.heading = floor[-1].copy(), float(facing[-1])
+        if a > 0:
+            self.boundaries.append(a)
+
+    def _speed(self, a, b):
+        """The person's mean floor speed over frames a..b (m/s), or None without a path."""
+        if self.path is None or b <= a:
+            return None
+        steps = np.linalg.norm(np.diff(self.path[a:b + 1], axis=0), axis=1)
+        return float(steps.sum() / ((b - a) / self.fps))
+
+    def _path_facing(self, a, b):
+        """Facing per frame along the path where the person travels, else held."""
+        n = b - a + 1
+        if self.path is None:
+            return np.full(n, self.heading)
+        angle, speed = (x[a:b + 1] for x in observed.heading(self.path, self.fps))
+        moving = speed >= MIN_TRAVEL_SPEED
+        if not moving.any():
+            return np.full(n, self.heading)
+        idx = np.arange(n)
+        # Hold the last heading through slow stretches (forward, then the first one back).
+        held = np.maximum.accumulate(np.where(moving, idx, -1))
+        first = int(np.argmax(moving))
+        return np.unwrap(angle[np.where(held >= 0, held, first)])
+
+    def _view_facing(self, seg, where):
+        """The front that puts the camera at the matched view's azimuth, else the one held."""
+        if seg.view is None or self.path is None:
+            return self.heading
+        to_camera = self.camera_xy - where
+        return float(np.arctan2(to_camera[1], to_camera[0]) - np.radians(seg.view[0]))
+
+
+def _turned(xy, facing):
+    """Avatar-axes floor vectors (n, 2) turned to world axes for a front of ``facing`` (n,)."""
+    spin = yaw_rotation(np.asarray(facing) - REST_FACING)[:, :2, :2]
+    return np.einsum("nij,nj->ni", spin, xy)

@@ -1,0 +1,258 @@
+"""Does the keyed performance follow the performer? (``make bench-follow``, issue 16).
+
+Two parts.
+
+**Scripted takes, with truth.** The bundled avatar performs scripted takes
+(walk across the view, walk towards the camera and turn, walk then fall and
+lie, run) along known floor paths, baked and keyed by the project's own code
+and filmed through known cameras (1.3–2.9 m high, 5–30° down, 50–75° wide,
+320×240 and 640×480: :mod:`tools.performer_footage`). Each take is captured
+with the default database and keyed as ``capture --armature`` keys, once
+with the default field of view (the camera unknown) and once with the true
+one; against the truth: the camera's height and tilt, the hips' floor path
+(median and 90th-percentile error, metres, and the median as a share of the
+distance from the camera), walking speed and cadence over the frames the
+avatar travels (keyed over true), facing error there, when the keyed fall
+starts against the script (frames), the largest rotation of any bone from
+one frame to the next (a pop shows as one far above the truth's own),
+the largest such turn in the truth itself, and the keyed speed and cadence
+the old keying gave (the library clip stretched over the segment).
+
+**Le2i, without truth.** Every Le2i video is captured and keyed the same way.
+All videos of a room share one camera, so the spread of the fitted camera
+height and tilt across them says how reliable the fit is; and the keyed
+walking speed and cadence should be a person's (about 0.5–1.5 m/s and
+1.4–2.2 steps a second indoors), against the stretched clip's before.
+
+Usage: python -m bench.follow [--db build/demo/library.sqlite] [--takes-only] [--le2i-only]
+"""
+
+import argparse
+import csv
+import pathlib
+import statistics
+import tempfile
+
+import cv2
+import numpy as np
+
+from eigenmotion.core import MotionDatabase
+from eigenmotion.core.avatar.motion_library import build_clip, loops
+from eigenmotion.core.footage.service import capture_video
+from eigenmotion.core.params import FollowParams
+from eigenmotion.core.rotations import matrix_to_quaternion
+from eigenmotion.core.transfer.footage_camera import FootageCamera
+from eigenmotion.core.transfer.performer import follow_performer
+from tools.package_alias import ROOT
+
+LE2I = ROOT.parent / "shared" / "data" / "le2i"
+# (name, size, height m, tilt deg, horizontal field of view deg)
+CAMERAS = (("low", (640, 480), 1.3, 5.0, 65.0), ("cctv", (320, 240), 2.5, 20.0, 60.0),
+           ("ceiling", (640, 480), 2.9, 30.0, 75.0), ("narrow", (320, 240), 1.8, 12.0, 50.0))
+
+
+def takes():
+    """(name, start, steps) of the scripted takes."""
+    from tools.performer_footage import Step
+
+    return (("across", (-2.2, 5.0), (Step("walk", (2.2, 5.0), 1.2), Step("still", frames=30))),
+            ("towards+turn", (1.2, 8.0), (Step("walk", (0.0, 4.5), 1.1),
+                                          Step("walk", (2.5, 4.0), 1.1))),
+            ("walk+fall", (-2.0, 6.0), (Step("walk", (0.0, 5.5), 1.0), Step("fall", frames=60),
+                                        Step("still", frames=45))),
+            ("run", (-3.0, 7.0), (Step("run", (3.0, 7.0), 3.0),)))
+
+
+def _turns(deltas):
+    """Largest rotation of any bone from one frame to the next (degrees)."""
+    q = matrix_to_quaternion(deltas)
+    dots = np.clip(np.abs((q[1:] * q[:-1]).sum(-1)), 0.0, 1.0)
+    return float(np.degrees(2 * np.arccos(dots)).max()) if len(q) > 1 else 0.0
+
+
+def _old_keying(segments, fps):
+    """(speed m/s, steps/s) the stretched library clip gave cyclic segments (frame-weighted)."""
+    speeds, cadences, weights = [], [], []
+    for s in segments:
+        if not (s.accepted and loops(s.motion)):
+            continue
+        clip = build_clip(s.motion)
+        seconds = (s.end_frame - s.start_frame + 1) / fps
+        speeds.append(np.linalg.norm(clip.root[-1, :2] - clip.root[0, :2]) / seconds)
+        cadences.append(clip.spec.steps / seconds)
+        weights.append(seconds)
+    if not weights:
+        return float("nan"), float("nan")
+    return float(np.average(speeds, weights=weights)), float(np.average(cadences, weights=weights))
+
+
+def _cadence(timing, first, last):
+    """Frame-weighted steps/s of the keyed gait segments overlapping first..last, and sources."""
+    rows = [t for t in timing if t["steps_per_second"] and t["last"] >= first and t["first"] <= last]
+    if not rows:
+        return float("nan"), "-"
+    w = [min(t["last"], last) - max(t["first"], first) + 1 for t in rows]
+    return (float(np.average([t["steps_per_second"] for t in rows], weights=w)),
+            "/".join(sorted({t["cadence"] for t in rows})))
+
+
+def score_take(truth, doc, segments, fps, params):
+    """One row of the scripted-take table."""
+    followed = follow_performer(doc, segments, params=params)
+    perf, true = followed.performance, truth["performance"]
+    error = np.linalg.norm(perf.root[:, :2] - true.root[:, :2], axis=1)
+    distance = np.linalg.norm(true.root[:, :2], axis=1)
+    travel = [s for s in truth["segments"] if loops(s.motion)]
+    a, b = travel[0].start_frame + 5, travel[-1].end_frame - 5     # away from the ends
+    speed = lambda root: np.linalg.norm(np.diff(root[a:b + 1, :2], axis=0), axis=1).sum() / ((b - a) / fps)  # noqa: E731
+    facing = np.degrees(np.abs(np.angle(np.exp(1j * (perf.facing[a:b + 1] - true.facing[a:b + 1])))))
+    cadence, source = _cadence(perf.timing, a, b)
+    true_cadence, _ = _cadence(true.timing, a, b)
+    fall = [s for s in truth["segments"] if s.motion == "fall"]
+    keyed_falls = [t for t in perf.keyed if t[0] == "fall"]
+    onset = (keyed_falls[0][1] - fall[0].start_frame) if fall and keyed_falls else None
+    cam = followed.camera
+    return {"camera": cam, "note": followed.note, "path_median": float(np.median(error)),
+            "path_p90": float(np.percentile(error, 90)),
+            "path_share": float(np.median(error / distance)),
+            "speed": speed(perf.root) / speed(true.root), "facing": float(np.median(facing)),
+            "cadence": cadence / true_cadence, "source": source,
+            "fall_onset": onset, "fall_missing": bool(fall) and not keyed_falls,
+            "pop": _turns(perf.deltas), "true_pop": _turns(true.deltas),
+            "old": _old_keying(segments, fps),
+            "true_speed": speed(true.root), "true_cadence": true_cadence}
+
+
+def run_takes(db, fps=30.0):
+    from tools.performer_footage import render_take
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k, (cam_name, size, height, tilt, hfov) in enumerate(CAMERAS):
+            camera = FootageCamera(size, size[0] / 2 / np.tan(np.radians(hfov / 2)), tilt, height)
+            for name, start, steps in takes():
+                out = pathlib.Path(tmp) / f"{cam_name}_{name.replace('+', '_')}.avi"
+                truth = render_take(steps, camera, out, fps, start, seed=k)
+                plate = cv2.imread(str(out.with_suffix(".plate.png")))
+                doc, segments, _ = capture_video(str(out), db, plate=plate)
+                answers = ",".join(dict.fromkeys(s.motion for s in segments))
+                for known in (False, True):
+                    params = FollowParams(field_of_view=hfov) if known else FollowParams()
+                    row = score_take(truth, doc, segments, fps, params)
+                    row.update(take=name, camera_name=cam_name, truth=(height, tilt, hfov),
+                               fov_known=known, answers=answers)
+                    rows.append(row)
+                    _print_take(row)
+    return rows
+
+
+def _print_take(r):
+    cam, (height, tilt, _) = r["camera"], r["truth"]
+    fitted = (f"{cam.height:4.2f}/{height:3.1f} m {cam.pitch_deg:5.1f}/{tilt:4.1f}°"
+              if cam is not None else f"no camera: {r['note']}")
+    onset = "" if r["fall_onset"] is None else f"{r['fall_onset']:+d}"
+    if r["fall_missing"]:
+        onset = "missed"
+    print(f"{r['take']:<13} {r['camera_name']:<8} {'true' if r['fov_known'] else ' 60°':>4} "
+          f"{fitted:<24} {r['path_median']:5.2f} {r['path_p90']:5.2f} {r['path_share']:6.1%} "
+          f"{r['speed']:5.2f} {r['cadence']:5.2f} {r['source']:<14} {r['facing']:5.1f} "
+          f"{onset:>6} {r['pop']:5.1f}   {r['old'][0] / r['true_speed']:5.2f} "
+          f"{r['old'][1] / r['true_cadence']:5.2f}  {r['answers']}", flush=True)
+
+
+def print_take_totals(rows):
+    print()
+    print(f"{'field of view':<14} {'takes':>5} {'height err':>10} {'tilt err':>8} {'path med':>8} "
+          f"{'path/dist':>9} {'speed':>9} {'cadence':>9} {'facing':>7} {'max turn':>8} "
+          f"{'truth':>6} {'old speed':>9} {'old cadence':>11}")
+    for known in (False, True):
+        rs = [r for r in rows if r["fov_known"] == known and r["camera"] is not None]
+        if not rs:
+            continue
+        h = [abs(r["camera"].height / r["truth"][0] - 1) for r in rs]
+        t = [abs(r["camera"].pitch_deg - r["truth"][1]) for r in rs]
+        med = statistics.median
+        print(f"{'given' if known else 'default 60°':<14} {len(rs):>5} {med(h):10.1%} {med(t):7.1f}° "
+              f"{med([r['path_median'] for r in rs]):7.2f}m {med([r['path_share'] for r in rs]):9.1%} "
+              f"{med([r['speed'] for r in rs]):8.2f}× {med([r['cadence'] for r in rs]):8.2f}× "
+              f"{med([r['facing'] for r in rs]):6.1f}° {max(r['pop'] for r in rs):7.1f}° "
+              f"{max(r['true_pop'] for r in rs):5.1f}° "
+              f"{med([r['old'][0] / r['true_speed'] for r in rs]):8.2f}× "
+              f"{med([r['old'][1] / r['true_cadence'] for r in rs]):10.2f}×")
+
+
+def run_le2i(db):
+    with open(LE2I / "labels.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    out = []
+    for row in rows:
+        video = LE2I / row["room"] / "Videos" / row["video"]
+        fps = float(row["fps"])
+        doc, segments, _ = capture_video(str(video), db)
+        followed = follow_performer(doc, segments)
+        perf = followed.performance
+        gaits = [t for t in perf.timing if t["steps_per_second"]]
+        speeds = []
+        for t in gaits:
+            a, b = t["first"], t["last"]
+            if b - a >= fps:
+                step = np.linalg.norm(np.diff(perf.root[a:b + 1, :2], axis=0), axis=1)
+                speeds.append((b - a, step.sum() / ((b - a) / fps)))
+        out.append({"room": row["room"], "camera": followed.camera, "speeds": speeds,
+                    "cadences": [(t["last"] - t["first"], t["steps_per_second"], t["cadence"])
+                                 for t in gaits], "old": _old_keying(segments, fps),
+                    "pop": _turns(perf.deltas)})
+    return out
+
+
+def print_le2i(results):
+    print()
+    print(f"{'room':<15} {'videos':>6} {'camera m (IQR)':>16} {'tilt ° (IQR)':>14} "
+          f"{'speed m/s':>9} {'cadence /s':>10} {'from steps':>10} {'old speed':>9} "
+          f"{'old cadence':>11} {'max pop':>7}")
+    for room in sorted({r["room"] for r in results}):
+        rs = [r for r in results if r["room"] == room]
+        cams = [r["camera"] for r in rs if r["camera"] is not None]
+        h = np.percentile([c.height for c in cams], [25, 50, 75])
+        t = np.percentile([c.pitch_deg for c in cams], [25, 50, 75])
+
+        def weighted(pairs):
+            pairs = [p for p in pairs if np.isfinite(p[1])]
+            return float(np.average([p[1] for p in pairs], weights=[p[0] for p in pairs])) \
+                if pairs else float("nan")
+        speeds = [p for r in rs for p in r["speeds"]]
+        cadences = [c for r in rs for c in r["cadences"]]
+        from_steps = sum(c[0] for c in cadences if c[2] == "footage") / max(1, sum(c[0] for c in cadences))
+        old = [r["old"] for r in rs if np.isfinite(r["old"][0])]
+        print(f"{room:<15} {len(rs):>6} {h[1]:5.2f} ({h[0]:.2f}-{h[2]:.2f}) "
+              f"{t[1]:5.1f} ({t[0]:.0f}-{t[2]:.0f}) {weighted(speeds):9.2f} "
+              f"{weighted([(c[0], c[1]) for c in cadences]):10.2f} {from_steps:10.0%} "
+              f"{statistics.median(o[0] for o in old):9.2f} {statistics.median(o[1] for o in old):11.2f} "
+              f"{max(r['pop'] for r in rs):6.1f}°")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--db", default=str(ROOT / "build" / "demo" / "library.sqlite"),
+                        help="motion database (make demo builds the default one)")
+    parser.add_argument("--takes-only", action="store_true")
+    parser.add_argument("--le2i-only", action="store_true")
+    args = parser.parse_args(argv)
+    db = MotionDatabase.load(args.db)
+    if not args.le2i_only:
+        from tools.package_alias import load_package
+
+        load_package()
+        print(f"{'take':<13} {'camera':<8} {'fov':>4} {'fitted/true height, tilt':<24} "
+              f"{'path':>5} {'p90':>5} {'/dist':>6} {'speed':>5} {'steps':>5} {'(from)':<14} "
+              f"{'face°':>5} {'fall':>6} {'pop°':>5}   {'old speed, steps':>11}  answers")
+        print_take_totals(run_takes(db))
+    if not args.takes_only:
+        if not LE2I.is_dir():
+            print(f"Le2i data not found at {LE2I}: its part skipped")
+        else:
+            print_le2i(run_le2i(db))
+
+
+if __name__ == "__main__":
+    main()

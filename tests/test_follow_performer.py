@@ -1,0 +1,246 @@
+"""Following the performer (issue 16), in core: the person track, the camera fitted from it,
+the floor path through it, the cadence, and the performance baked along them.
+
+Oracles: a 1.75 m figure rasterised through a known camera (the fit must give
+that camera back, the back-projection that path), step signals of a known
+rate, and the library clips themselves (a one-shot clip's own poses, at its
+own speed).
+"""
+
+import cv2
+import numpy as np
+import pytest
+
+from eigenmotion.core.avatar.motion_library import active_part, build_clip
+from eigenmotion.core.errors import InputError
+from eigenmotion.core.footage.capture import Segment
+from eigenmotion.core.footage.track import PersonTrack, TrackRecorder
+from eigenmotion.core.rotations import matrix_to_quaternion
+from eigenmotion.core.transfer import observed
+from eigenmotion.core.transfer.footage_camera import FootageCamera, fit_footage_camera
+from eigenmotion.core.transfer.performer import follow_performer
+from eigenmotion.core.transfer.timeline import REST_FACING, bake_performance, sample_clip
+
+SIZE = (640, 480)
+
+
+def _camera(pitch=20.0, height=2.4, hfov=60.0):
+    return FootageCamera(SIZE, SIZE[0] / 2 / np.tan(np.radians(hfov / 2)), pitch, height)
+
+
+DEPTH = 0.12   # half the body's depth: the near toes touch the floor this far in front
+
+
+def _filmed(camera, path, width=160, person=1.75):
+    """The track of a person-shaped solid at each floor point, rasterised at ``width``
+    pixels as capture works: a 0.4 × 0.2 m box up to the shoulders (0.85 of the height)
+    under the top of the head, right above the feet."""
+    pin = camera.pinhole()
+    rec = TrackRecorder()
+    scale = width / camera.size[0]
+    for i, (x, y) in enumerate(path):
+        box = np.array([[x + dx, y + dy, z] for dx in (-0.2, 0.2) for dy in (-DEPTH, DEPTH)
+                        for z in (0.0, 0.85 * person)] + [[x, y, person]])
+        xy, _ = pin.project(box)
+        mask = np.zeros((int(round(camera.size[1] * scale)), width), np.uint8)
+        cv2.fillConvexPoly(mask, cv2.convexHull(np.round(xy * scale).astype(np.int32)), 255)
+        rec.push(i, mask)
+    return rec.track()
+
+
+def _across_and_away(n=100):
+    t = np.linspace(0.0, 1.0, n)
+    return np.stack([-1.5 + 3.0 * t, 3.0 + 4.0 * t], axis=1)
+
+
+@pytest.mark.parametrize("pitch,height", [(20.0, 2.4), (5.0, 1.3), (35.0, 3.0)])
+def test_the_camera_is_recovered_from_a_person_walking_in_depth(pitch, height):
+    truth = _camera(pitch, height)
+    path = _across_and_away()
+    fit = fit_footage_camera(_filmed(truth, path), SIZE, np.ones(len(path), bool),
+                             elevation_deg=pitch + 25.0)    # a prior 25° off: the data decide
+    # Within 2.5° and 6 %: the toes touch the floor nearer than the head's top is.
+    assert fit.pitch_deg == pytest.approx(pitch, abs=2.5)
+    assert fit.height == pytest.approx(height, rel=0.06)
+    floor = fit.floor_points(_filmed(truth, path).contact * SIZE[0])
+    near = path - [0.0, DEPTH]    # the near toes are what touch the floor in the picture
+    error = np.linalg.norm(floor - near, axis=1) / np.linalg.norm(near, axis=1)
+    assert np.median(error) < 0.05 and error.max() < 0.08
+
+
+def test_a_person_at_one_distance_leaves_the_pitch_to_the_matched_view():
+    truth = _camera(20.0, 2.4)
+    n = 60
+    path = np.stack([np.linspace(-1.0, 1.0, n), np.full(n, 4.0)], axis=1)
+    track = _filmed(truth, path)
+    near = fit_footage_camera(track, SIZE, np.ones(n, bool), elevation_deg=30.0)
+    far = fit_footage_camera(track, SIZE, np.ones(n, bool), elevation_deg=0.0)
+    assert far.pitch_deg < near.pitch_deg    # the prior moves it: the footage cannot tell
+    given = fit_footage_camera(track, SIZE, np.ones(n, bool), pitch_deg=20.0, camera_height=2.4)
+    assert (given.pitch_deg, given.height) == (20.0, 2.4)
+    floor = given.floor_points(track.contact * SIZE[0])
+    assert np.median(np.abs(floor[:, 1] - (4.0 - DEPTH))) < 0.15    # the near toes
+
+
+def test_camera_fit_refuses_bad_settings_and_no_one_standing():
+    track = _filmed(_camera(), _across_and_away(20))
+    up = np.ones(20, bool)
+    with pytest.raises(InputError, match="field of view must be within 1-170 degrees, got 0"):
+        fit_footage_camera(track, SIZE, up, hfov_deg=0)
+    with pytest.raises(InputError, match="heights must be positive metres"):
+        fit_footage_camera(track, SIZE, up, person_height=-1.0)
+    with pytest.raises(InputError, match="nobody is seen standing with their feet on the floor"):
+        fit_footage_camera(track, SIZE, np.zeros(20, bool), pitch_deg=10.0)
+
+
+def test_the_pinhole_camera_projects_floor_points_back_onto_their_pixels():
+    cam = _camera(25.0, 2.0, hfov=70.0)
+    pixels = np.array([[100.0, 400.0], [320.0, 300.0], [600.0, 470.0]])
+    floor = cam.floor_points(pixels)
+    back, _ = cam.pinhole().project(np.column_stack([floor, np.zeros(3)]))
+    np.testing.assert_allclose(back, pixels, atol=1e-6)
+    assert np.isnan(cam.floor_points(np.array([[320.0, 10.0]]))).all()   # above the horizon
+
+
+def test_track_geometry_and_json_round_trip():
+    rec = TrackRecorder()
+    mask = np.zeros((120, 160), np.uint8)
+    mask[20:100, 70:80] = 255          # body
+    mask[90:100, 60:90] = 255          # feet apart
+    rec.push(7, mask)
+    rec.push(8, np.zeros((120, 160), np.uint8))
+    feet_out = np.zeros((120, 160), np.uint8)
+    feet_out[40:, 70:80] = 255         # the bottom edge cuts the legs off
+    rec.push(9, feet_out)
+    track = rec.track()
+    assert track.first == 7 and track.aspect == pytest.approx(0.75)
+    np.testing.assert_allclose(track.contact[0], [75 / 160, 100 / 160])
+    assert track.top[0] == pytest.approx(20 / 160) and track.spread[0] == pytest.approx(30 / 160)
+    assert track.visible.tolist() == [True, False, True]
+    assert track.whole.tolist() == [True, False, False] and track.cut.tolist() == [False, False, True]
+    again = PersonTrack.from_json(track.to_json())
+    np.testing.assert_allclose(again.contact, track.contact, atol=1e-5)
+    assert again.cut.tolist() == track.cut.tolist()
+    with pytest.raises(InputError, match="the capture's person track has lists of different"):
+        PersonTrack.from_json({**track.to_json(), "top": [0.1]})
+    with pytest.raises(InputError, match="the capture's person track is malformed"):
+        PersonTrack.from_json({"first_frame": 0})
+
+
+@pytest.mark.parametrize("rate", [1.2, 1.8, 3.0])
+def test_step_rate_is_read_off_the_lower_legs(rate):
+    fps = 25.0
+    t = np.arange(200) / fps
+    rng = np.random.default_rng(1)
+    # Legs apart at every step: |sin| of the gait phase, plus pixel noise and a drift.
+    spread = 0.05 + 0.03 * np.abs(np.sin(np.pi * rate * t)) + rng.normal(0, 0.003, t.size) + 0.01 * t
+    assert observed.step_rate(spread, fps) == pytest.approx(rate, rel=0.04)
+    assert observed.step_rate(0.05 + rng.normal(0, 0.01, t.size), fps) is None
+    assert observed.step_rate(spread[:30], fps) is None
+
+
+def _walk_then_fall(n_walk=80, n_fall=60, n_still=40):
+    a, b = n_walk, n_walk + n_fall
+    return [Segment("unknown", 0, 9, np.inf, 1.0, False, None, ()),
+            Segment("walk", 10, a - 1, 0.3, 1.0, True, (0.0, 0.0), ()),
+            Segment("fall", a, b - 1, 0.3, 1.0, True, (90.0, 0.0), ()),
+            Segment("still", b, b + n_still - 1, 0.0, 1.0, True, None, ())], b + n_still
+
+
+def _turns(deltas):
+    """Largest per-frame rotation of any bone (degrees) at each frame step."""
+    q = matrix_to_quaternion(deltas)
+    dots = np.clip(np.abs((q[1:] * q[:-1]).sum(-1)), 0.0, 1.0)
+    return np.degrees(2 * np.arccos(dots)).max(axis=1)
+
+
+def test_a_walk_follows_the_path_and_faces_the_way_the_person_goes():
+    segs, n = _walk_then_fall()
+    fps = 25.0
+    path = np.zeros((n, 2))
+    path[:, 0] = np.minimum(np.arange(n), 80) * 1.2 / fps      # 1.2 m/s along +x, then stop
+    path[:, 1] = 4.0
+    perf = bake_performance(segs, n, fps, path=path)
+    walk = slice(20, 75)
+    assert np.abs(perf.root[walk, :2] - path[walk]).max() < 0.08      # the clip's sway only
+    assert np.degrees(np.abs(perf.facing[walk])).max() < 1.0           # +x: the way they go
+    # Without a step signal the clip keeps its stride: 1.2 m/s over its 1.06 m/s.
+    clip = build_clip("walk")
+    speed = np.linalg.norm(clip.root[-1, :2] - clip.root[0, :2]) / 1.2
+    period = 1.2 / (1.2 / speed) * fps                                   # frames per cycle
+    lag = int(round(period))
+    np.testing.assert_allclose(perf.deltas[30], perf.deltas[30 + lag], atol=0.08)
+
+
+@pytest.mark.parametrize("stretch,rate", [(1.0, 1.0), (1.1, 1 / 1.1), (2.0, 0.8), (0.5, 1.25)])
+def test_a_fall_plays_at_about_its_own_speed_then_lies_still(stretch, rate):
+    part = active_part(build_clip("fall"))
+    n_fall = int(round(part.n_frames * stretch))
+    segs, n = _walk_then_fall(n_fall=n_fall)
+    fps = 30.0                     # the library's own rate
+    perf = bake_performance(segs, n, fps)
+    blend = int(round(0.3 * fps))
+    rate = part.n_frames / n_fall if 0.8 <= part.n_frames / n_fall <= 1.25 else rate
+    # After the blend: the clip's own poses, at its own speed or at most 0.8-1.25 of it
+    # (a fall cut short plays on into the still after it).
+    last = int(np.ceil((part.n_frames - 1) / rate))
+    k = np.arange(blend, last + 1)
+    expected, _ = sample_clip(part, k * rate)
+    np.testing.assert_allclose(perf.deltas[80 + k], expected, atol=1e-6)
+    # Then its final pose, held through the rest of the segment and the still after it.
+    held = perf.deltas[80 + last:]
+    np.testing.assert_allclose(held, np.broadcast_to(part.deltas[-1], held.shape), atol=1e-9)
+
+
+def test_segments_meet_without_popping_and_the_bind_pose_is_never_keyed():
+    segs, n = _walk_then_fall()
+    perf = bake_performance(segs, n, 25.0)
+    within = max(_turns(build_clip(m).deltas).max() for m in ("walk", "fall")) * 30 / 25
+    assert _turns(perf.deltas).max() <= within + 1e-6
+    rest = np.broadcast_to(np.eye(3), perf.deltas.shape[1:])
+    assert not np.allclose(perf.deltas[0], rest)                    # the unknown lead-in
+    np.testing.assert_allclose(perf.deltas[:10], np.broadcast_to(perf.deltas[10], (10,) + rest.shape))
+    assert np.isfinite(perf.root).all() and np.isfinite(perf.facing).all()
+
+
+def test_an_unknown_between_two_motions_blends_from_one_pose_to_the_other():
+    segs = [Segment("wave_one_hand", 0, 59, 0.3, 1.0, True, None, ()),
+            Segment("unknown", 60, 89, np.inf, 1.0, False, None, ()),
+            Segment("bend", 90, 159, 0.3, 1.0, True, None, ())]
+    perf = bake_performance(segs, 160, 30.0)
+    before, after = perf.deltas[59], perf.deltas[90]
+    mid = perf.deltas[75]
+    assert not np.allclose(mid, before, atol=1e-3) and not np.allclose(mid, after, atol=1e-3)
+    assert _turns(perf.deltas[59:91]).max() < 5.0      # the blend itself: no jump
+
+
+@pytest.mark.parametrize("azimuth", [0.0, 90.0, 210.0])
+def test_a_one_shot_faces_the_camera_as_the_matched_view_saw_it(azimuth):
+    n = 60
+    path = np.tile([1.0, 4.0], (n, 1))
+    segs = [Segment("bend", 0, n - 1, 0.3, 1.0, True, (azimuth, 0.0), ())]
+    perf = bake_performance(segs, n, 30.0, path=path, camera_xy=(0.0, 0.0))
+    to_camera = np.arctan2(-4.0, -1.0)
+    # The ring camera at azimuth a stands at the avatar's front turned by a (to its left).
+    angle = np.degrees(to_camera - perf.facing[0])
+    assert (angle - azimuth + 180) % 360 - 180 == pytest.approx(0.0, abs=1e-6)
+    assert REST_FACING == pytest.approx(-np.pi / 2)
+
+
+def test_follow_performer_fits_the_camera_and_keys_along_the_floor():
+    truth = _camera(15.0, 2.2)
+    n = 100
+    path = _across_and_away(n)
+    track = _filmed(truth, path)
+    segs = [Segment("walk", 0, n - 1, 0.3, 1.0, True, (0.0, 30.0), ())]
+    doc = {"fps": 25.0, "frame_count": n, "size": list(SIZE), "track": track.to_json()}
+    followed = follow_performer(doc, segs)
+    assert followed.note == "" and followed.camera.pitch_deg == pytest.approx(15.0, abs=1.5)
+    travelled = np.linalg.norm(followed.performance.root[-1, :2] - followed.performance.root[0, :2])
+    assert travelled == pytest.approx(np.linalg.norm(path[-1] - path[0]), rel=0.1)
+    # Without a track there is no camera, and it says why.
+    bare = follow_performer({"fps": 25.0, "frame_count": n}, segs)
+    assert bare.camera is None and bare.note == "the capture has no person track"
+    with pytest.raises(InputError, match="nothing to key: the capture ends at frame 99, before "
+                                         "its start 120"):
+        follow_performer(doc, segs, first_frame=120)
