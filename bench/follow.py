@@ -18,11 +18,18 @@ one frame to the next (a pop shows as one far above the truth's own),
 the largest such turn in the truth itself, and the keyed speed and cadence
 the old keying gave (the library clip stretched over the segment).
 
+**Feet.** The keyed performances of those takes, retargeted onto two
+characters of ``../shared/data/avatars`` (a Quaternius man and CesiumMan,
+soles from their own skin), with the standing foot pinned and without: how
+much of the hips' travel over the floor the standing sole slips, and how far
+the soles go under the floor.
+
 **Le2i, without truth.** Every Le2i video is captured and keyed the same way.
 All videos of a room share one camera, so the spread of the fitted camera
 height and tilt across them says how reliable the fit is; and the keyed
-walking speed and cadence should be a person's (about 0.5–1.5 m/s and
-1.4–2.2 steps a second indoors), against the stretched clip's before.
+walking speed and cadence (medians and quartiles over the gait segments of
+at least a second) should be a person's (about 0.5–1.5 m/s and 1.4–2.2
+steps a second indoors), against the stretched clip's before.
 
 Usage: python -m bench.follow [--db build/demo/library.sqlite] [--takes-only] [--le2i-only]
 """
@@ -112,7 +119,7 @@ def score_take(truth, doc, segments, fps, params):
     keyed_falls = [t for t in perf.keyed if t[0] == "fall"]
     onset = (keyed_falls[0][1] - fall[0].start_frame) if fall and keyed_falls else None
     cam = followed.camera
-    return {"camera": cam, "note": followed.note, "path_median": float(np.median(error)),
+    return {"performance": perf, "camera": cam, "note": followed.note, "path_median": float(np.median(error)),
             "path_p90": float(np.percentile(error, 90)),
             "path_share": float(np.median(error / distance)),
             "speed": speed(perf.root) / speed(true.root), "facing": float(np.median(facing)),
@@ -181,6 +188,59 @@ def print_take_totals(rows):
               f"{med([r['old'][1] / r['true_cadence'] for r in rs]):10.2f}×")
 
 
+RIGS = (("quaternius/modular_men_Casual.glb", "unity_quaternius"), ("CesiumMan.glb", "cesium_man"))
+AVATARS = ROOT.parent / "shared" / "data" / "avatars"
+
+
+def feet_rows(performances):
+    """Per rig, with the feet pinned and without: the share of the hips' travel over the
+    floor that the standing foot's sole slips (over the stances' inner frames), and how far
+    the soles go under the floor (the lowest sole point, worst frame)."""
+    import bpy
+
+    from eigenmotion.addon.services.keying import target_skeleton
+    from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS, soles_of, target_joints, transfer
+    from eigenmotion.core.transfer.foot_lock import stance_slip, stances
+
+    rows = []
+    for path, preset in RIGS:
+        if not (AVATARS / path).is_file():
+            print(f"rig not found at {AVATARS / path}: skipped")
+            continue
+        bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+        bpy.ops.import_scene.gltf(filepath=str(AVATARS / path))
+        arm = next(o for o in bpy.data.objects if o.type == "ARMATURE")
+        mapping = TARGET_MAPS[preset]
+        skeleton = target_skeleton(arm, mapping)[0]
+        index = {n: i for i, n in enumerate(skeleton.names)}
+        mapped = {a: index[t] for a, t in mapping.items() if t in index}
+        floor_z = min(float(p[:, 2].min()) for _, p in skeleton.soles)
+        for lock in (False, True):
+            slipped = travelled = 0.0
+            under = 0.0
+            for perf in performances:
+                rot, offset = transfer(perf.deltas, perf.root, skeleton, mapping, facing=perf.facing,
+                                       floor=perf.root[:, :2] - perf.root[0, :2], lock_feet=lock)
+                joints = target_joints(skeleton, rot, offset, mapped["Hips"])
+                hips = joints[:, mapped["Hips"], :2]
+                for side, spans in stances(perf.deltas, perf.root).items():
+                    sole = soles_of(skeleton, mapped)(side, rot, joints)
+                    metres, _ = stance_slip(sole, spans)
+                    slipped += metres
+                    travelled += sum(np.linalg.norm(np.diff(hips[a + 3:b - 2], axis=0), axis=1).sum()
+                                     for a, b in spans if b - a > 6)
+                    under = max(under, floor_z - float(sole[..., 2].min()))
+            rows.append((path.split("/")[-1], lock, slipped / max(travelled, 1e-9), under))
+    return rows
+
+
+def print_feet(rows):
+    print()
+    print(f"{'rig':<26} {'feet':<8} {'slip/travel':>11} {'soles under floor':>17}")
+    for rig_name, lock, share, under in rows:
+        print(f"{rig_name:<26} {'pinned' if lock else 'free':<8} {share:11.1%} {under * 100:14.1f} cm")
+
+
 def run_le2i(db):
     with open(LE2I / "labels.csv") as fh:
         rows = list(csv.DictReader(fh))
@@ -208,27 +268,23 @@ def run_le2i(db):
 def print_le2i(results):
     print()
     print(f"{'room':<15} {'videos':>6} {'camera m (IQR)':>16} {'tilt ° (IQR)':>14} "
-          f"{'speed m/s':>9} {'cadence /s':>10} {'from steps':>10} {'old speed':>9} "
-          f"{'old cadence':>11} {'max pop':>7}")
+          f"{'speed m/s (IQR)':>16} {'steps/s (IQR)':>14} {'from steps':>10} {'old speed':>9} "
+          f"{'old steps':>9} {'max turn':>8}")
     for room in sorted({r["room"] for r in results}):
         rs = [r for r in results if r["room"] == room]
         cams = [r["camera"] for r in rs if r["camera"] is not None]
         h = np.percentile([c.height for c in cams], [25, 50, 75])
         t = np.percentile([c.pitch_deg for c in cams], [25, 50, 75])
-
-        def weighted(pairs):
-            pairs = [p for p in pairs if np.isfinite(p[1])]
-            return float(np.average([p[1] for p in pairs], weights=[p[0] for p in pairs])) \
-                if pairs else float("nan")
-        speeds = [p for r in rs for p in r["speeds"]]
+        speeds = np.percentile([p[1] for r in rs for p in r["speeds"]], [25, 50, 75])
         cadences = [c for r in rs for c in r["cadences"]]
+        steps = np.percentile([c[1] for c in cadences], [25, 50, 75])
         from_steps = sum(c[0] for c in cadences if c[2] == "footage") / max(1, sum(c[0] for c in cadences))
         old = [r["old"] for r in rs if np.isfinite(r["old"][0])]
         print(f"{room:<15} {len(rs):>6} {h[1]:5.2f} ({h[0]:.2f}-{h[2]:.2f}) "
-              f"{t[1]:5.1f} ({t[0]:.0f}-{t[2]:.0f}) {weighted(speeds):9.2f} "
-              f"{weighted([(c[0], c[1]) for c in cadences]):10.2f} {from_steps:10.0%} "
-              f"{statistics.median(o[0] for o in old):9.2f} {statistics.median(o[1] for o in old):11.2f} "
-              f"{max(r['pop'] for r in rs):6.1f}°")
+              f"{t[1]:5.1f} ({t[0]:.0f}-{t[2]:.0f}) {speeds[1]:5.2f} ({speeds[0]:.2f}-{speeds[2]:.2f}) "
+              f"{steps[1]:4.2f} ({steps[0]:.1f}-{steps[2]:.1f}) {from_steps:10.0%} "
+              f"{statistics.median(o[0] for o in old):9.2f} {statistics.median(o[1] for o in old):9.2f} "
+              f"{max(r['pop'] for r in rs):7.1f}°")
 
 
 def main(argv=None):
@@ -246,7 +302,9 @@ def main(argv=None):
         print(f"{'take':<13} {'camera':<8} {'fov':>4} {'fitted/true height, tilt':<24} "
               f"{'path':>5} {'p90':>5} {'/dist':>6} {'speed':>5} {'steps':>5} {'(from)':<14} "
               f"{'face°':>5} {'fall':>6} {'pop°':>5}   {'old speed, steps':>11}  answers")
-        print_take_totals(run_takes(db))
+        rows = run_takes(db)
+        print_take_totals(rows)
+        print_feet(feet_rows([r["performance"] for r in rows if not r["fov_known"]]))
     if not args.takes_only:
         if not LE2I.is_dir():
             print(f"Le2i data not found at {LE2I}: its part skipped")

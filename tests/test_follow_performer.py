@@ -116,6 +116,7 @@ def test_track_geometry_and_json_round_trip():
     assert track.first == 7 and track.aspect == pytest.approx(0.75)
     np.testing.assert_allclose(track.contact[0], [75 / 160, 100 / 160])
     assert track.top[0] == pytest.approx(20 / 160) and track.spread[0] == pytest.approx(30 / 160)
+    assert track.width[0] == pytest.approx(30 / 160)
     assert track.visible.tolist() == [True, False, True]
     assert track.whole.tolist() == [True, False, False] and track.cut.tolist() == [False, False, True]
     again = PersonTrack.from_json(track.to_json())
@@ -244,3 +245,81 @@ def test_follow_performer_fits_the_camera_and_keys_along_the_floor():
     with pytest.raises(InputError, match="nothing to key: the capture ends at frame 99, before "
                                          "its start 120"):
         follow_performer(doc, segs, first_frame=120)
+
+
+def _avatar_as_target():
+    from eigenmotion.core.avatar import rig
+    from eigenmotion.core.transfer.avatar_to_character import TargetSkeleton
+
+    heads, _ = rig.rest_arrays()
+    names = rig.BONE_NAMES
+    parents = tuple(names.index(b.parent) if b.parent else -1 for b in rig.BONES)
+    return TargetSkeleton(tuple(names), parents, heads)
+
+
+@pytest.mark.parametrize("pace", [0.8, 1.3])
+def test_a_standing_foot_stays_put_when_the_path_outpaces_the_stride(pace):
+    """The walk clip looped along a path ``pace`` times its own speed: without pinning the
+    standing foot slides; pinned it holds still while it bears weight."""
+    from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS, target_joints, transfer
+    from eigenmotion.core.transfer.foot_lock import EASE_FRAMES, stances
+
+    clip = build_clip("walk")
+    deltas = np.concatenate([clip.deltas[:-1]] * 3)
+    root = np.concatenate([clip.root[:-1] - clip.root[0] * [1, 1, 0]] * 3)
+    n = deltas.shape[0]
+    speed = np.linalg.norm(clip.root[-1, :2] - clip.root[0, :2]) / (clip.n_frames - 1)
+    floor = np.outer(np.arange(n), [0.0, -speed * pace])
+    target = _avatar_as_target()
+    slides = {}
+    for lock in (False, True):
+        rot, offset = transfer(deltas, root, target, TARGET_MAPS["eigenmotion"], floor=floor,
+                               lock_feet=lock)
+        joints = target_joints(target, rot, offset, target.names.index("Hips"))
+        worst = 0.0
+        for side, spans in stances(deltas, root).items():
+            foot = target.names.index(f"Foot.{side}")
+            for a, b in spans:
+                if b - a < 2 * EASE_FRAMES:
+                    continue
+                xy = joints[a:b + 1, foot, :2]
+                worst = max(worst, float(np.linalg.norm(xy - xy[0], axis=1).max()))
+        slides[lock] = worst
+        # The lengths of the leg are kept: two-bone IK, not stretching.
+        hip, knee = (target.names.index(f"{b}.L") for b in ("UpperLeg", "LowerLeg"))
+        length = np.linalg.norm(joints[:, knee] - joints[:, hip], axis=1)
+        np.testing.assert_allclose(length, length[0], rtol=1e-6)
+    assert slides[False] > 0.05 and slides[True] < 0.005, slides
+
+
+def test_the_floor_path_skips_feet_it_cannot_see_and_figures_not_standing():
+    """Legs hidden (a figure half a standing one's height at its contact) and feet cut by the
+    picture's bottom edge are left out of the path and filled in between."""
+    camera = _camera(20.0, 2.4)
+    n = 60
+    path = np.stack([np.linspace(-1.0, 1.0, n), np.full(n, 4.0)], axis=1)
+    track = _filmed(camera, path)
+    contact, top = track.contact.copy(), track.top.copy()
+    contact[20:30, 1] = top[20:30] + 0.5 * (contact[20:30, 1] - top[20:30])   # behind a table
+    contact[40:45, 1] = track.aspect                                          # feet out of view
+    seen = PersonTrack(track.first, track.aspect, contact, top, track.spread, track.width,
+                       track.cut)
+    floor = observed.floor_path(camera, seen, 25.0)
+    clean = observed.floor_path(camera, track, 25.0)
+    assert np.abs(floor - clean).max() < 0.1          # not pulled metres away by the hidden legs
+    assert np.abs(camera.floor_points(contact[20:30] * SIZE[0])[:, 1] - 4.0).min() > 1.0
+
+
+def test_upright_frames_are_slender_whole_figures_of_gait_segments():
+    from eigenmotion.core.transfer.performer import upright_frames
+
+    camera = _camera(20.0, 2.4)
+    track = _filmed(camera, _across_and_away(40))
+    walk = [Segment("walk", 0, 39, 0.3, 1.0, True, (0.0, 0.0), ())]
+    assert upright_frames(walk, track).all()
+    lying = PersonTrack(track.first, track.aspect, track.contact, track.top,
+                        track.spread, track.width * 3.0, track.cut)     # wider than tall / 2
+    assert not upright_frames(walk, lying).any()
+    cut = PersonTrack(track.first, track.aspect, track.contact, track.top, track.spread,
+                      track.width, np.ones(40, bool))
+    assert not upright_frames(walk, cut).any()

@@ -70,9 +70,9 @@ def test_library_motion_keys_onto_other_rigs(blend, rig, motion):
     for f in frames:
         bpy.context.scene.frame_set(f)
         floors.append(lowest(meshes))
-    # Feet stay on the floor: never more than 5 cm under it, and standing on it.
-    assert min(floors) > rest_floor - 0.05, (rest_floor, floors)
-    assert abs(np.median(floors) - rest_floor) < 0.05, (rest_floor, floors)
+    # Soles (the rig's own skin) on the floor: never more than 1.5 cm under it, standing on it.
+    assert min(floors) > rest_floor - 0.015, (rest_floor, floors)
+    assert abs(np.median(floors) - rest_floor) < 0.015, (rest_floor, floors)
 
 
 def test_rekeying_replaces_the_previous_result(blend):
@@ -396,3 +396,40 @@ def test_a_user_action_loops_when_blender_calls_it_cyclic(blend, cyclic):
     clip = sample_action(mine)
     assert clip.spec.loops is cyclic and clip.spec.id == "my_walk"
     assert clip.n_frames == build_clip("walk").n_frames
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.5])
+def test_bvh_export_is_y_up_metres_and_blender_reads_it_back_in_place(blend, tmp_path, scale):
+    """Oracle: Blender's own BVH importer, with its defaults, puts every joint back where the
+    keyed character had it. The glTF rig is an armature object scaled by 100 (centimetre
+    bones), which Blender's exporter wrote at 1/100; scaled again by ``scale``."""
+    from eigenmotion.addon.services.bvh_export import export_bvh
+    from eigenmotion.addon.services.keying import key_motion_on
+
+    bpy = blend
+    arm, _ = import_rig(bpy, RIGS["quaternius"][0])
+    assert tuple(arm.scale) == pytest.approx((100.0,) * 3)
+    arm.scale = (100.0 * scale,) * 3
+    bpy.context.view_layer.update()
+    clip = build_clip("walk")
+    key_motion_on(arm, clip.deltas, clip.root)
+    out = export_bvh(arm, tmp_path / "walk.bvh", 1, clip.n_frames)
+    text = out.read_text()
+    assert "Frames: 37" in text and text.count("ROOT") == 1
+    scene = bpy.context.scene
+
+    def joints(obj, frame):
+        scene.frame_set(frame)
+        return {b.name: np.array(obj.matrix_world @ b.head) for b in obj.pose.bones}
+    before = {f: joints(arm, f) for f in (1, 19, 37)}
+    bpy.ops.import_anim.bvh(filepath=str(out))       # Blender's defaults: Y up, -Z forward
+    imported = bpy.context.object
+    assert imported is not arm and imported.type == "ARMATURE"
+    for f, want in before.items():
+        got = joints(imported, f)
+        shared = [n for n in want if n in got]
+        assert len(shared) >= 15
+        err = max(np.linalg.norm(got[n] - want[n]) for n in shared)
+        assert err < 0.01 * scale, (f, err)     # within a centimetre at the fingertips
+    travelled = np.linalg.norm(before[37]["Hips"] - before[1]["Hips"])
+    assert travelled > 1.0 * scale      # the walk's travel is in the file, not lost

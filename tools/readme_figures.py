@@ -6,8 +6,8 @@
   template (top) above the matched database template (bottom), motion on the
   left and posture on the right, exactly as the Capture panel previews it.
 * ``docs/keyed_result.png`` — the same capture keyed onto a character (the
-  bundled avatar with its ``slim`` body) and rendered with Workbench from the
-  scene camera, which the capture turned the character to face.
+  bundled avatar with its ``slim`` body), rendered with Workbench through the
+  footage camera the capture fitted and laid over the footage frame it keys.
 
 Everything is made by project code from project assets; no shared data.
 
@@ -68,41 +68,48 @@ def footage_figure(video, segments, db, first, last, out, plate):
 
 def keyed_figure(video, db_path, plate, out, tmp):
     import bpy
-    import mathutils
 
     from eigenmotion.addon.services import avatar
     from eigenmotion.addon.services.capture_keying import capture_onto
     from eigenmotion.addon.services.database_build import ASSET_BLEND
+    from eigenmotion.core.footage.video import iter_frames
 
     avatar.open_bundled_avatar(ASSET_BLEND)
     scene = bpy.context.scene
     body = bpy.data.objects[avatar.BODY_NAME]
     body.data.shape_keys.key_blocks["slim"].value = 1.0
-    cam_data = bpy.data.cameras.new("Scene Camera")
-    cam = bpy.data.objects.new("Scene Camera", cam_data)
-    scene.collection.objects.link(cam)
-    cam.location = (2.4, -3.3, 1.7)
-    direction = mathutils.Vector((0.0, 0.0, 0.75)) - cam.location
-    cam.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
-    scene.camera = cam
-    bpy.ops.mesh.primitive_plane_add(size=8.0)
-    scene.world = scene.world or bpy.data.worlds.new("World")
-    scene.world.color = (0.8, 0.8, 0.8)
+    # Capture makes the fitted footage camera the scene camera: render through it, with a
+    # transparent film, and lay the render over the footage frame it keys.
     _, segments, report = capture_onto(str(video), db_path, avatar.ARMATURE_NAME,
                                       plate=plate)
     scene.render.engine = "BLENDER_WORKBENCH"
     scene.display.shading.light = "STUDIO"
     scene.display.shading.color_type = "SINGLE"
-    scene.render.resolution_x, scene.render.resolution_y = 240, 240
-    scene.render.resolution_percentage = 100
+    scene.render.film_transparent = True
     scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_mode = "RGBA"
     first, last = report["frames"]
-    tiles = []
-    for k, f in enumerate(np.linspace(first, last, 5).round().astype(int)):
-        scene.frame_set(int(f))
+    picks = [int(f) for f in np.linspace(first, last, 5).round()]
+    frames = {i + 1: frame for i, frame in iter_frames(str(video)) if i + 1 in picks}
+    overlays = []
+    for k, f in enumerate(picks):
+        scene.frame_set(f)
         scene.render.filepath = str(tmp / f"keyed_{k}.png")
         bpy.ops.render.render(write_still=True)
-        tiles.append(_label(cv2.imread(scene.render.filepath), f"scene frame {f}"))
+        rgba = cv2.imread(scene.render.filepath, cv2.IMREAD_UNCHANGED).astype(np.float32)
+        alpha = rgba[..., 3:] / 255.0
+        overlays.append((f, frames[f].astype(np.float32) * (1 - alpha) + rgba[..., :3] * alpha,
+                         alpha[..., 0] > 0.5))
+    # One square crop around everything the character covers, shown at twice its size.
+    ys, xs = np.nonzero(np.any([m for _, _, m in overlays], axis=0))
+    half = int(0.8 * max(np.ptp(ys), np.ptp(xs))) + 1
+    cy, cx = (ys.min() + ys.max()) // 2, (xs.min() + xs.max()) // 2
+    tiles = []
+    for f, over, _ in overlays:
+        pad = cv2.copyMakeBorder(over.astype(np.uint8), half, half, half, half, cv2.BORDER_REPLICATE)
+        crop = pad[cy:cy + 2 * half, cx:cx + 2 * half]
+        tiles.append(_label(cv2.resize(crop, (200, 200), interpolation=cv2.INTER_CUBIC),
+                            f"footage frame {f - 1}"))
     cv2.imwrite(str(out), np.concatenate(tiles, axis=1))
     return report
 
@@ -131,7 +138,8 @@ def make(db_path, motion, azimuth=30.0, elevation=15.0):
               f"(d={seg.distance:.3f})")
         report = keyed_figure(video, db_path, plate, DOCS / "keyed_result.png", tmp)
         print(f"wrote {DOCS / 'keyed_result.png'}: action {report['action']}, "
-              f"frames {report['frames']}, bone map {report['bone_map']}")
+              f"frames {report['frames']}, bone map {report['bone_map']}, "
+              f"camera {report['camera']}")
 
 
 def main(argv=None):

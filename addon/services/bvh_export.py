@@ -1,10 +1,65 @@
-"""Export a keyed armature's animation as BVH (Blender's own exporter)."""
+"""Export a keyed armature's animation as BVH: Y up, world metres (other tools' convention).
 
+Blender's own exporter writes armature space as it is (Z up, in the
+armature's units: a glTF rig comes out at 1/100 scale, and Blender's own
+importer with its defaults brings it back turned 90°). So the world turn and
+position of every bone are read here, frame by frame, and written by
+:func:`...core.transfer.bvh_write.bvh_text`. The skeleton written is the
+character's hips and all under them (a BVH file has one root, and only it
+travels).
+"""
+
+import os
 import pathlib
+import tempfile
 
 import bpy
+import numpy as np
 
 from ...core.errors import InputError
+from ...core.transfer.avatar_to_character import TARGET_MAPS, detect_target_map
+from ...core.transfer.bvh_write import bvh_text
+
+
+def _hips_tree(arm):
+    """Bones (parents first) of the character's hips and everything under them.
+
+    The hips are the BVH root, the one joint with position channels: a static
+    bone above them (a glTF rig's "Root") would leave the travel to a joint
+    that cannot carry it. The first bone stands in for rigs no preset maps.
+    """
+    names = {b.name for b in arm.data.bones}
+    try:
+        hips = arm.data.bones[TARGET_MAPS[detect_target_map(names)]["Hips"]]
+    except InputError:
+        hips = arm.data.bones[0]
+    tree = [hips]
+    for bone in tree:
+        tree.extend(bone.children)
+    return tree
+
+
+def _frames(arm, bones, start, end):
+    """(turns (T, n, 3, 3), root positions (T, 3)) in world axes, metres, frame by frame."""
+    world = np.array(arm.matrix_world)
+    m3 = world[:3, :3]
+    scale = float(np.cbrt(abs(np.linalg.det(m3)))) or 1.0
+    r = m3 / scale
+    rest = np.array([np.array(b.matrix_local)[:3, :3] for b in bones])
+    rest = np.stack([u @ vt for u, _, vt in (np.linalg.svd(m) for m in rest)])
+    scene = bpy.context.scene
+    current = scene.frame_current
+    turns, roots = [], []
+    try:
+        for f in range(start, end + 1):
+            scene.frame_set(f)
+            pose = np.array([np.array(arm.pose.bones[b.name].matrix) for b in bones])
+            posed = np.stack([u @ vt for u, _, vt in (np.linalg.svd(m[:3, :3]) for m in pose)])
+            turns.append(np.einsum("ij,njk,nlk,ml->nim", r, posed, rest, r))
+            roots.append(world[:3, :3] @ pose[0, :3, 3] + world[:3, 3])
+    finally:
+        scene.frame_set(current)
+    return np.array(turns), np.array(roots)
 
 
 def export_bvh(armature, path, frame_start=None, frame_end=None):
@@ -25,19 +80,22 @@ def export_bvh(armature, path, frame_start=None, frame_end=None):
     scene = bpy.context.scene
     start = scene.frame_start if frame_start is None else frame_start
     end = scene.frame_end if frame_end is None else frame_end
-    view_layer = bpy.context.view_layer
-    previous = view_layer.objects.active
-    selected = [o for o in view_layer.objects if o.select_get()]
+    bones = _hips_tree(arm)
+    index = {b.name: i for i, b in enumerate(bones)}
+    world = np.array(arm.matrix_world)
+    heads = np.array([world[:3, :3] @ np.array(b.head_local) + world[:3, 3] for b in bones])
+    tails = np.array([world[:3, :3] @ np.array(b.tail_local) + world[:3, 3] for b in bones])
+    turns, roots = _frames(arm, bones, start, end)
+    text = bvh_text([b.name for b in bones],
+                    [index[b.parent.name] if b.parent is not None and b is not bones[0] else -1
+                     for b in bones],
+                    heads, turns, roots, scene.render.fps / scene.render.fps_base, ends=tails)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
-        for o in selected:
-            o.select_set(False)
-        view_layer.objects.active = arm
-        arm.select_set(True)
-        bpy.ops.export_anim.bvh(filepath=str(path), frame_start=start, frame_end=end,
-                                rotate_mode="NATIVE", root_transform_only=False)
-    finally:
-        arm.select_set(False)
-        for o in selected:
-            o.select_set(True)
-        view_layer.objects.active = previous
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        pathlib.Path(tmp).unlink(missing_ok=True)
+        raise
     return path

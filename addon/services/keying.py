@@ -17,8 +17,44 @@ from .action_api import assign_action, new_fcurve_maker, set_keys
 CAPTURE_ACTION = "EM_capture"
 
 
-def target_skeleton(arm):
-    """(TargetSkeleton, world rotation Q (3, 3), world scale) of an armature's rest pose."""
+SOLE_BAND = 0.015   # metres: the skin within this of a foot bone's lowest point is its sole
+SOLE_POINTS = 64    # points kept per foot bone
+
+
+def _deformed_meshes(arm):
+    return [o for o in bpy.data.objects if o.type == "MESH" and len(o.data.vertices)
+            and any(m.type == "ARMATURE" and m.object == arm for m in o.modifiers)]
+
+
+def sole_points(arm, bone_names):
+    """((bone index, rest points (k, 3)), ...): the lowest skin each of ``bone_names`` moves
+    (vertices weighted at least 0.5 to it, within :data:`SOLE_BAND` of its lowest), world."""
+    order = {b.name: i for i, b in enumerate(arm.data.bones)}
+    found = {}
+    for obj in _deformed_meshes(arm):
+        groups = {g.index: g.name for g in obj.vertex_groups if g.name in bone_names}
+        if not groups:
+            continue
+        world = np.array(obj.matrix_world)
+        co = np.empty(len(obj.data.vertices) * 3)
+        obj.data.vertices.foreach_get("co", co)
+        co = co.reshape(-1, 3) @ world[:3, :3].T + world[:3, 3]
+        for v in obj.data.vertices:
+            for g in v.groups:
+                if g.group in groups and g.weight >= 0.5:
+                    found.setdefault(groups[g.group], []).append(co[v.index])
+    out = []
+    for name, points in found.items():
+        points = np.array(points)
+        low = points[points[:, 2] <= points[:, 2].min() + SOLE_BAND]
+        keep = np.linspace(0, len(low) - 1, min(len(low), SOLE_POINTS)).astype(int)
+        out.append((order[name], low[keep]))
+    return tuple(sorted(out, key=lambda item: item[0]))
+
+
+def target_skeleton(arm, mapping=None):
+    """(TargetSkeleton, world rotation Q (3, 3), world scale) of an armature's rest pose;
+    with a bone ``mapping``, the soles of its mapped feet and toes from the skin."""
     if arm is None or arm.type != "ARMATURE":
         raise InputError(f"{getattr(arm, 'name', arm)!r} is not an armature")
     world = np.array(arm.matrix_world)
@@ -28,7 +64,10 @@ def target_skeleton(arm):
     order = {b.name: i for i, b in enumerate(bones)}
     heads = np.array([world[:3, :3] @ np.array(b.head_local) + world[:3, 3] for b in bones])
     parents = tuple(order[b.parent.name] if b.parent else -1 for b in bones)
-    return TargetSkeleton(tuple(b.name for b in bones), parents, heads), m3 / scale, scale
+    feet = {mapping[k] for k in ("Foot.L", "Foot.R", "Toes.L", "Toes.R") if k in (mapping or {})}
+    soles = sole_points(arm, feet) if feet else ()
+    return (TargetSkeleton(tuple(b.name for b in bones), parents, heads, soles), m3 / scale,
+            scale)
 
 
 def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, frame_start=1,
@@ -43,12 +82,12 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
     -------
     (action, bone map name or "custom")
     """
-    skeleton, q, scale = target_skeleton(arm)
     if mapping is None:
-        key = detect_target_map(skeleton.names)
+        key = detect_target_map(b.name for b in arm.data.bones)
         mapping = TARGET_MAPS[key]
     else:
         key = "custom"
+    skeleton, q, scale = target_skeleton(arm, mapping)
     rot_w, hips_w = transfer(deltas, root, skeleton, mapping, facing=facing, floor=floor)
     rest = []
     for b in arm.data.bones:
@@ -118,11 +157,7 @@ def floor_level(arm):
     """World height of the character's floor: the lowest rest vertex of the meshes the
     armature deforms (its soles, whatever its feet are like), else its lowest joint."""
     lowest = []
-    for obj in bpy.data.objects:
-        if obj.type != "MESH" or not len(obj.data.vertices):
-            continue
-        if not any(m.type == "ARMATURE" and m.object == arm for m in obj.modifiers):
-            continue
+    for obj in _deformed_meshes(arm):
         co = np.empty(len(obj.data.vertices) * 3)
         obj.data.vertices.foreach_get("co", co)
         world = np.array(obj.matrix_world)

@@ -38,6 +38,8 @@ class PersonTrack:
         Top of the figure (y, picture widths); NaN where nobody is in view.
     spread : ndarray of float64, shape (n,)
         Width of the figure's lowest quarter (picture widths); NaN where nobody is.
+    width : ndarray of float64, shape (n,)
+        Width of the whole figure (picture widths); NaN where nobody is.
     cut : ndarray of bool, shape (n,)
         The figure touches the picture's edge: its feet, head or a side may be out
         of view, so its contact and height are not the person's.
@@ -48,6 +50,7 @@ class PersonTrack:
     contact: np.ndarray
     top: np.ndarray
     spread: np.ndarray
+    width: np.ndarray
     cut: np.ndarray
 
     @property
@@ -71,21 +74,21 @@ class PersonTrack:
         return {"first_frame": self.first, "aspect": round(self.aspect, 6),
                 "contact_x": listed(self.contact[:, 0]), "contact_y": listed(self.contact[:, 1]),
                 "top": listed(self.top), "spread": listed(self.spread),
-                "cut": [int(c) for c in self.cut]}
+                "width": listed(self.width), "cut": [int(c) for c in self.cut]}
 
     @classmethod
     def from_json(cls, doc):
         """Inverse of :meth:`to_json`; :class:`InputError` for a malformed document."""
         try:
             arrays = [np.array([np.nan if v is None else float(v) for v in doc[k]])
-                      for k in ("contact_x", "contact_y", "top", "spread", "cut")]
+                      for k in ("contact_x", "contact_y", "top", "spread", "width", "cut")]
             first, aspect = int(doc["first_frame"]), float(doc["aspect"])
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"the capture's person track is malformed ({exc})") from None
         if len({a.shape for a in arrays}) != 1:
             raise InputError("the capture's person track has lists of different lengths")
-        cx, cy, top, spread, cut = arrays
-        return cls(first, aspect, np.stack([cx, cy], axis=1), top, spread, cut > 0)
+        cx, cy, top, spread, width, cut = arrays
+        return cls(first, aspect, np.stack([cx, cy], axis=1), top, spread, width, cut > 0)
 
 
 class TrackRecorder:
@@ -108,17 +111,17 @@ class TrackRecorder:
         """The track so far; :class:`InputError` when nothing was pushed."""
         if self.first is None:
             raise InputError("no frames were tracked")
-        rows = np.array(self._rows, dtype=np.float64).reshape(-1, 5)
+        rows = np.array(self._rows, dtype=np.float64).reshape(-1, 6)
         return PersonTrack(self.first, float(self.aspect), rows[:, :2].copy(), rows[:, 2].copy(),
-                           rows[:, 3].copy(), rows[:, 4] > 0)
+                           rows[:, 3].copy(), rows[:, 4].copy(), rows[:, 5] > 0)
 
 
 def _geometry(mask, width):
-    """(contact x, contact y, top, spread, cut) of one silhouette, in picture widths."""
+    """(contact x, contact y, top, spread, width, cut) of one silhouette, in picture widths."""
     filled = np.asarray(mask) > 0
     rows = np.flatnonzero(filled.any(axis=1))
     if rows.size == 0:
-        return (np.nan,) * 4 + (0.0,)
+        return (np.nan,) * 5 + (0.0,)
     cut = float(filled[0].any() or filled[-1].any() or filled[:, 0].any() or filled[:, -1].any())
     top, bottom = int(rows[0]), int(rows[-1]) + 1     # pixel edges
     height = bottom - top
@@ -130,4 +133,6 @@ def _geometry(mask, width):
     touching = columns(CONTACT_SHARE)
     legs = columns(STRIDE_SHARE)
     x = (touching.min() + touching.max() + 1) / 2.0
-    return x / width, bottom / width, top / width, (legs.max() + 1 - legs.min()) / width, cut
+    every = np.flatnonzero(filled.any(axis=0))
+    return (x / width, bottom / width, top / width, (legs.max() + 1 - legs.min()) / width,
+            (every.max() + 1 - every.min()) / width, cut)

@@ -17,8 +17,10 @@ import numpy as np
 from ..avatar import rig
 from ..errors import InputError
 from ..rotations import rotation_between, unit, yaw_rotation
+from .foot_lock import lock_stance_feet, stances
 
-__all__ = ["TARGET_MAPS", "TargetSkeleton", "detect_target_map", "transfer", "save_bone_map",
+__all__ = ["TARGET_MAPS", "TargetSkeleton", "detect_target_map", "transfer", "target_joints", "soles_of",
+           "save_bone_map",
            "load_bone_map"]
 
 _SPINE = ("Hips", "Spine", "Chest", "UpperChest", "Neck", "Head")
@@ -99,11 +101,15 @@ class TargetSkeleton:
         Index of each bone's parent, -1 for roots.
     heads : ndarray, shape (n, 3)
         Rest joint positions (world).
+    soles : tuple of (int, ndarray (k, 3))
+        For each foot and toe bone with skin, the lowest rest points of the mesh it
+        moves (world): what touches the floor. Empty: the foot joints stand in.
     """
 
     names: tuple
     parents: tuple
     heads: np.ndarray
+    soles: tuple = ()   # (bone index, rest points (k, 3)): the lowest skin of each foot bone
 
 
 def detect_target_map(bone_names):
@@ -126,7 +132,7 @@ def detect_target_map(bone_names):
     return best
 
 
-def transfer(deltas, root, target, mapping, facing=None, floor=None):
+def transfer(deltas, root, target, mapping, facing=None, floor=None, lock_feet=True):
     """World-space rotations of the target's bones, and its hips offset, per frame.
 
     Parameters
@@ -145,6 +151,8 @@ def transfer(deltas, root, target, mapping, facing=None, floor=None):
         frame: the performer's path (:class:`~.timeline.Performance`). It
         replaces the avatar root's horizontal travel, which is then neither
         turned nor scaled; the height still comes from the avatar.
+    lock_feet : bool, default True
+        Pin each foot where it bears weight (:mod:`.foot_lock`).
 
     Returns
     -------
@@ -195,15 +203,7 @@ def transfer(deltas, root, target, mapping, facing=None, floor=None):
     if floor is not None:
         root = np.concatenate([np.zeros((T, 2)), root[:, 2:]], axis=1)
     offset = (root @ turn.T) * scale
-    # Proportions differ, so put the target's feet where the avatar's are: on the floor
-    # when the avatar stands, as high as its soles when it jumps.
-    joints = _target_joints(target, rot, offset, mapped["Hips"])
-    feet = [mapped[b] for b in ("Foot.L", "Foot.R", "Toes.L", "Toes.R") if b in mapped]
-    pts, radii = rig.probe_points(deltas, heads, tails)
-    soles = (pts[:, :rig.FOOT_PROBES, 2] - radii[:rig.FOOT_PROBES]).min(axis=1)
-    lowest = joints[:, feet, 2].min(axis=1)
-    rest_lowest = target.heads[feet, 2].min()
-    offset[:, 2] += rest_lowest + soles * scale - lowest
+    offset[:, 2] += _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale)
     if facing is not None:
         # Turn the performance, frame by frame, about the vertical through the hips.
         front = yaw - np.pi / 2          # the target's rest front (its -y turned by `turn`)
@@ -213,10 +213,60 @@ def transfer(deltas, root, target, mapping, facing=None, floor=None):
         offset = np.einsum("tij,tj->ti", spin, offset)
     if floor is not None:
         offset[:, :2] = np.asarray(floor, dtype=np.float64)
+    legs = {s: (mapped[f"UpperLeg.{s}"], mapped[f"LowerLeg.{s}"], mapped[f"Foot.{s}"])
+            for s in "LR" if f"Foot.{s}" in mapped}
+    if lock_feet and legs:
+        lock_stance_feet(lambda r: target_joints(target, r, offset, mapped["Hips"]), rot,
+                         offset, legs, stances(deltas, root), soles_of(target, mapped))
+        _inherit(rot, target.parents, set(by_target))
     return rot, offset
 
 
-def _target_joints(target, rot, hips_offset, hips):
+def soles_of(target, mapped):
+    """``soles_of(side, rot, joints)`` for :func:`.foot_lock.lock_stance_feet`: posed points
+    (T, k, 3) of the skin under that foot and its toes, or None without skin data.
+    ``mapped``: avatar bone → target bone index."""
+    by_bone = dict(target.soles)
+
+    def posed(side, rot, joints):
+        bones = [mapped[b] for b in (f"Foot.{side}", f"Toes.{side}") if mapped.get(b) in by_bone]
+        if not bones:
+            return None
+        return np.concatenate([joints[:, b, None, :] + np.einsum(
+            "tij,kj->tki", rot[:, b], by_bone[b] - target.heads[b]) for b in bones], axis=1)
+    return posed
+
+
+def _inherit(rot, parents, mapped):
+    """Unmapped bones turn with their parents (again, after mapped ones were changed)."""
+    for i, p in enumerate(parents):
+        if i not in mapped:
+            rot[:, i] = rot[:, p] if p >= 0 else np.eye(3)
+
+
+def _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale):
+    """How far (T,) to raise the target so its soles are where the avatar's are: on the
+    floor when the avatar stands, as high as its soles when it jumps.
+
+    The target's soles are the lowest skin of its foot bones posed
+    (``target.soles``), so its own foot shape decides, whatever the avatar's is;
+    a target without skin data is held by its lowest foot joint.
+    """
+    joints = target_joints(target, rot, offset, mapped["Hips"])
+    pts, radii = rig.probe_points(deltas, heads, tails)
+    avatar_soles = (pts[:, :rig.FOOT_PROBES, 2] - radii[:rig.FOOT_PROBES]).min(axis=1)
+    posed = [p for p in (soles_of(target, mapped)(s, rot, joints) for s in "LR") if p is not None]
+    if posed:
+        lowest = np.concatenate(posed, axis=1)[..., 2].min(axis=1)
+        rest_lowest = min(float(points[:, 2].min()) for _, points in target.soles)
+    else:
+        feet = [mapped[b] for b in ("Foot.L", "Foot.R", "Toes.L", "Toes.R") if b in mapped]
+        lowest = joints[:, feet, 2].min(axis=1)
+        rest_lowest = target.heads[feet, 2].min()
+    return rest_lowest + avatar_soles * scale - lowest
+
+
+def target_joints(target, rot, hips_offset, hips):
     """World joint positions (T, n, 3) of the target posed by ``rot`` and the hips offset."""
     T = rot.shape[0]
     out = np.empty((T, len(target.names), 3))

@@ -59,12 +59,15 @@ class FootageCamera:
         Downward tilt of the view axis (0 level, positive looking down).
     height : float
         Camera height above the floor (metres).
+    person_height : float
+        The height of the person the camera was fitted with (metres).
     """
 
     size: tuple
     focal_px: float
     pitch_deg: float
     height: float
+    person_height: float = FollowParams.person_height
 
     @property
     def lens_mm(self):
@@ -78,6 +81,12 @@ class FootageCamera:
         m[2, 3] = self.height
         return PinholeCamera(m, self.lens_mm, SENSOR_MM, SENSOR_MM * self.size[1] / self.size[0],
                              "HORIZONTAL", tuple(int(v) for v in self.size))
+
+    def standing_tops(self, pixels):
+        """Rows (n,) where the top of the person standing on each ground-contact pixel (n, 2)
+        shows; NaN where the contact is at or above the horizon."""
+        return _predicted_tops(np.asarray(pixels, dtype=np.float64), self.size, self.focal_px,
+                               np.radians(self.pitch_deg), [self.height], self.person_height)[0]
 
     def floor_points(self, pixels):
         """Pixels (n, 2) → floor points (n, 2) (x, y in metres); NaN at or above the horizon."""
@@ -174,7 +183,8 @@ def fit_footage_camera(track, size, upright, elevation_deg=0.0,
         if upright_now.sum() < 2 or np.array_equal(upright_now, keep):
             break
         keep = upright_now
-    return FootageCamera(tuple(int(v) for v in size), float(focal), pitch, height)
+    return FootageCamera(tuple(int(v) for v in size), float(focal), pitch, height,
+                         float(person_height))
 
 
 def _best_camera(contact, top, size, focal, prior, person_height, pitch_deg, camera_height):

@@ -10,6 +10,8 @@ autocorrelation peaks at the step period).
 
 import numpy as np
 
+from .footage_camera import UPRIGHT_SHARE
+
 __all__ = ["smoothed", "filled", "floor_path", "velocity", "heading", "step_rate"]
 
 SMOOTH_SECONDS = 0.25     # the path's smoothing (1 sd): well under a step, over the pixel jitter
@@ -73,15 +75,23 @@ def floor_path(camera, track, fps):
 
     The ground contact of each frame is met with the floor through ``camera``
     (:meth:`~.footage_camera.FootageCamera.floor_points`), smoothed over
-    :data:`SMOOTH_SECONDS`, and frames where nobody is in view, or the bottom of
-    the picture cuts the feet off, are filled in between (held before the first
-    and after the last sighting). All NaN when
+    :data:`SMOOTH_SECONDS`, and frames where nobody is in view, the bottom of
+    the picture cuts the feet off, or the figure is shorter than
+    :data:`~.footage_camera.UPRIGHT_SHARE` of a person standing there (legs
+    hidden behind furniture, crouching, lying) are filled in between (held
+    before the first and after the last sighting). All NaN when
     the person is never seen on the floor.
     """
     w = camera.size[0]
-    points = camera.floor_points(track.contact * w)
+    contact = track.contact * w
+    points = camera.floor_points(contact)
     feet_out = track.contact[:, 1] >= track.aspect - 1e-4   # the bottom edge cuts them (JSON rounding)
-    points[feet_out] = np.nan
+    # The contact is where the feet are only if the figure is as tall as a person standing
+    # there: one much shorter has its legs hidden (behind a table) or is not standing.
+    standing = contact[:, 1] - camera.standing_tops(contact)
+    with np.errstate(invalid="ignore"):
+        tall_enough = (contact[:, 1] - track.top * w) >= UPRIGHT_SHARE * standing  # NaN: not
+    points[feet_out | ~tall_enough] = np.nan
     return filled(smoothed(points, SMOOTH_SECONDS * fps))
 
 

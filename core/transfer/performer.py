@@ -22,6 +22,7 @@ from .timeline import Performance, bake_performance, library_clip
 __all__ = ["FollowedPerformance", "follow_performer", "upright_frames", "check_follow_params"]
 
 MIN_UPRIGHT = 5   # frames of upright figure the camera's scale is read from, at least
+UPRIGHT_ASPECT = 2.0   # a standing person's outline is at least this much taller than wide
 
 
 @dataclass(frozen=True)
@@ -67,19 +68,25 @@ def upright_frames(segments, track):
     Those of cyclic segments (walking, running), where the figure is upright by
     what the motion is; without any, the frames where the figure is at least
     0.8 of its usual full height (the 90th percentile), which leaves out a fall,
-    a crouch or a bend. Never a frame where the picture cuts the figure off.
+    a crouch or a bend. Either way only a figure at least :data:`UPRIGHT_ASPECT`
+    times as tall as it is wide (a standing or walking person; not one lying,
+    crouching or with the legs hidden behind furniture, whatever recognition
+    called the segment), and never one the picture cuts off: a short figure
+    seen near the horizon would otherwise pass for a standing one far away.
     """
     up = np.zeros(track.n_frames, bool)
     for s in segments:
         if loops(s.motion):
             up[max(0, s.start_frame - track.first):max(0, s.end_frame - track.first + 1)] = True
-    up &= track.whole
+    with np.errstate(invalid="ignore"):
+        slender = (track.contact[:, 1] - track.top) >= UPRIGHT_ASPECT * track.width
+    up &= track.whole & slender
     if up.sum() >= MIN_UPRIGHT:
         return up
-    if not track.whole.any():
+    if not (track.whole & slender).any():
         return up
-    height = np.where(track.whole, track.contact[:, 1] - track.top, np.nan)
-    return track.whole & (height >= 0.8 * np.nanpercentile(height, 90))
+    height = np.where(track.whole & slender, track.contact[:, 1] - track.top, np.nan)
+    return track.whole & slender & (height >= 0.8 * np.nanpercentile(height, 90))
 
 
 def _prior_elevation(segments):

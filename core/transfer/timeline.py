@@ -40,6 +40,7 @@ ONE_SHOT_RATES = (0.8, 1.25)   # a one-shot clip plays at no less and no more th
 CYCLE_RATES = (0.5, 2.0)       # a cycle's cadence against the clip's own
 MIN_TRAVEL_SPEED = 0.2         # m/s: slower than this, the path says nothing about facing
 BLEND_SECONDS = 0.3
+HALF_TURN_SECONDS = 0.6        # a change of facing turns no faster than half a turn in this
 
 
 @dataclass(frozen=True)
@@ -149,7 +150,8 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
                          "unknown, or matched entries whose action is not in this file)")
     deltas, root, facing = fill_holds(state.deltas, state.root, state.facing, state.holds)
     blend = max(1, int(round(BLEND_SECONDS * fps)))
-    deltas, root, facing = inertialise(deltas, root, facing, state.boundaries, blend)
+    deltas, root, facing = inertialise(deltas, root, facing, state.boundaries, blend,
+                                       int(round(HALF_TURN_SECONDS * fps)))
     return Performance(deltas, root, facing, keyed, state.timing)
 
 

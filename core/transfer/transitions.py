@@ -61,12 +61,14 @@ def _fade(blend):
     return 1.0 - x * x * (3 - 2 * x)
 
 
-def inertialise(deltas, root, facing, boundaries, blend):
+def inertialise(deltas, root, facing, boundaries, blend, turn_frames=None):
     """Fade the jump at each boundary frame over ``blend`` frames, in place; returns the arrays.
 
     At boundary ``b`` the rotation from frame b's pose to frame b − 1's (per
     bone), the root's offset (continuing its velocity) and the facing's
     offset are added to frames b … b + blend − 1 with weights decaying from 1.
+    The facing fades over at least ``turn_frames`` frames per half turn (a turn
+    about on the spot takes a person a moment, not a few frames).
     """
     n = root.shape[0]
     for b in sorted(set(boundaries)):
@@ -78,5 +80,8 @@ def inertialise(deltas, root, facing, boundaries, blend):
         deltas[b:e] = rotation_power(jump[None], w[:, None]) @ deltas[b:e]
         expected = root[b - 1] + (root[b - 1] - root[b - 2] if b >= 2 else 0.0)
         root[b:e] += np.outer(w, expected - root[b])
-        facing[b:e] += w * _wrapped(facing[b - 1] - facing[b])
+        turn = _wrapped(facing[b - 1] - facing[b])
+        span = max(blend, int(np.ceil(abs(turn) / np.pi * (turn_frames or 0))))
+        f = min(n, b + span)
+        facing[b:f] += _fade(span)[:f - b] * turn
     return deltas, root, facing
