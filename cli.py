@@ -297,6 +297,16 @@ def _add_build(sub):
     b.set_defaults(func=_cmd_build)
 
 
+def _fitted_or_float(text):
+    """A number, or None for "fitted" (the value is found from the footage)."""
+    if text == "fitted":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected degrees or 'fitted', got {text!r}") from None
+
+
 def _add_capture(sub):
     """``capture``: find the database's motions in a video."""
     c = sub.add_parser("capture", help="find the database's motions in a video (JSON segments)",
@@ -325,8 +335,8 @@ def _add_capture(sub):
     c.add_argument("--camera-height", type=float, default=follow.camera_height, metavar="M",
                    help="height of the footage's camera above the floor (0: from the person's "
                         "height)")
-    c.add_argument("--camera-tilt", type=float, default=follow.camera_pitch, metavar="DEG",
-                   help="downward tilt of the footage's camera (default: fitted to the footage)")
+    c.add_argument("--camera-tilt", type=_fitted_or_float, default="fitted", metavar="DEG",
+                   help="downward tilt of the footage's camera, or 'fitted' to the footage")
     c.add_argument("--nla", action="store_true",
                    help="one NLA strip per segment (blending in) instead of one baked action")
     c.add_argument("--quiet", action="store_true", help="no segment lines")

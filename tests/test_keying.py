@@ -433,3 +433,21 @@ def test_bvh_export_is_y_up_metres_and_blender_reads_it_back_in_place(blend, tmp
         assert err < 0.01 * scale, (f, err)     # within a centimetre at the fingertips
     travelled = np.linalg.norm(before[37]["Hips"] - before[1]["Hips"])
     assert travelled > 1.0 * scale      # the walk's travel is in the file, not lost
+
+
+@pytest.mark.parametrize("settings,message", [
+    ({"field_of_view": 0.0}, "the field of view must be within 1-170 degrees, got 0.0"),
+    ({"person_height": -1.0}, "the person's height must be 0.3-3 m, got -1.0"),
+    ({"camera_height": float("nan")}, "the camera's height must be 0 .from the person's height. or up "
+                                      "to 1000 m, got nan"),
+    ({"camera_pitch": 95.0}, "the camera's tilt must be within ±89 degrees, got 95.0"),
+])
+def test_bad_camera_settings_are_refused_before_any_work(blend, capture_db, tmp_path, settings,
+                                                         message):
+    from eigenmotion.addon.services.capture_keying import capture_onto
+    from eigenmotion.core.params import FollowParams
+
+    arm, _ = import_rig(blend, RIGS["quaternius"][0])
+    with pytest.raises(InputError, match=message):   # before the (missing) video is opened
+        capture_onto(str(tmp_path / "missing.avi"), str(capture_db), arm.name,
+                     follow=FollowParams(**settings))
