@@ -323,3 +323,24 @@ def test_upright_frames_are_slender_whole_figures_of_gait_segments():
     cut = PersonTrack(track.first, track.aspect, track.contact, track.top, track.spread,
                       track.width, np.ones(40, bool))
     assert not upright_frames(walk, cut).any()
+
+
+def test_a_gait_where_the_person_stays_put_is_held_not_walked():
+    """Lying after a fall, answered `run`: the person's path does not move, so the lying pose
+    is held instead of the character getting up and running on the spot."""
+    segs, n = _walk_then_fall(n_still=0)
+    segs[-1] = Segment("run", segs[-2].end_frame + 1, segs[-2].end_frame + 60, 0.3, 1.0, True,
+                       (0.0, 0.0), ())
+    n = segs[-1].end_frame + 1
+    fps = 25.0
+    path = np.zeros((n, 2))
+    path[:, 0] = np.minimum(np.arange(n), 80) * 1.2 / fps
+    path[:, 1] = 4.0
+    perf = bake_performance(segs, n, fps, path=path)
+    lying = perf.deltas[segs[-1].start_frame:]
+    np.testing.assert_allclose(lying, np.broadcast_to(lying[0], lying.shape), atol=1e-9)
+    assert [k[0] for k in perf.keyed] == ["walk", "fall"]
+    # The same segment over a path that moves is run.
+    path[80:, 0] = np.arange(n - 80) * 3.0 / fps + path[79, 0]
+    moving = bake_performance(segs, n, fps, path=path)
+    assert [k[0] for k in moving.keyed] == ["walk", "fall", "run"]

@@ -14,7 +14,9 @@ placed by the kind of motion it is (issue 16):
   up or slowed down at most to :data:`ONE_SHOT_RATES` to fit the segment,
   started where the segment starts and holding its final pose to the end;
   placed where the person was at the start, facing as the matched view says;
-* **still**: the pose reached so far, held (a fall stays lying);
+* **still**: the pose reached so far, held (a fall stays lying); so is a
+  gait segment over which the person does not travel (lying after a fall,
+  answered ``run``: a gait carries a person across the floor);
 * **unknown** or a motion with no 3D clip: a blend from the pose before to
   the pose after (or either held, at the ends); the bind pose is never keyed.
 
@@ -133,6 +135,11 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
         if clip is None:
             state.hold(a, b, seg.motion == "still")
             continue
+        if clip.spec.loops and clip.spec.steps and state.stays_put(a, b):
+            # A gait carries a person across the floor: one who stays put (lying after a
+            # fall, answered `run`) is not walking, so the pose reached is held.
+            state.hold(a, b, True)
+            continue
         if clip.spec.loops:
             state.cycle(clip, a, b, seg)
         else:
@@ -237,6 +244,11 @@ class _Bake:
         self.where, self.heading = floor[-1].copy(), float(facing[-1])
         if a > 0:
             self.boundaries.append(a)
+
+    def stays_put(self, a, b):
+        """Whether the person's path moves less than :data:`MIN_TRAVEL_SPEED` over a..b."""
+        speed = self._speed(a, b)
+        return speed is not None and speed < MIN_TRAVEL_SPEED
 
     def _speed(self, a, b):
         """The person's mean floor speed over frames a..b (m/s), or None without a path."""
