@@ -352,9 +352,12 @@ def test_a_rigify_rig_is_keyed_through_its_controls(blend):
     bpy = blend
     assert sorted(CONTROLS) == sorted(c for level in LEVELS for c in level)
     addon_utils.enable("rigify", default_set=True)
-    bpy.ops.object.armature_human_metarig_add()
-    meta = bpy.context.object
-    bpy.ops.pose.rigify_generate()
+    try:
+        bpy.ops.object.armature_human_metarig_add()
+        meta = bpy.context.object
+        bpy.ops.pose.rigify_generate()
+    finally:   # the tests after this one get Blender as it was
+        addon_utils.disable("rigify", default_set=True)
     rig = next(o for o in bpy.data.objects if o.type == "ARMATURE" and o is not meta)
     bpy.data.objects.remove(meta)
     clip = build_clip("walk")
