@@ -128,29 +128,23 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
     pieces = []
     for seg in segments:
         a, b = max(seg.start_frame - first_frame, 0), min(seg.end_frame - first_frame, n_frames - 1)
-        if b >= a:
-            pieces.append((seg, a, b, clip_for(seg)))
-    keyed = []
-    for i, (seg, a, b, clip) in enumerate(pieces):
-        if clip is None:
-            state.hold(a, b, seg.motion == "still")
+        if b < a:
             continue
-        if clip.spec.loops and clip.spec.steps and state.stays_put(a, b):
+        clip, still = clip_for(seg), seg.motion == "still"
+        if clip is not None and clip.spec.loops and clip.spec.steps and state.stays_put(a, b):
             # A gait carries a person across the floor: one who stays put (lying after a
             # fall, answered `run`) is not walking, so the pose reached is held.
-            state.hold(a, b, True)
+            clip, still = None, True
+        pieces.append((seg, a, b, clip, still))
+    keyed = []
+    for i, (seg, a, b, clip, still) in enumerate(pieces):
+        if clip is None:
+            state.hold(a, b, still)
             continue
         if clip.spec.loops:
             state.cycle(clip, a, b, seg)
         else:
-            # A one-shot clip not over by the segment's end plays on into the held
-            # stretch after it (a fall finishes before the lying is held).
-            spill = b
-            for _, _, after, later in pieces[i + 1:]:
-                if later is not None:
-                    break
-                spill = after
-            state.one_shot(active_part(clip), a, b, seg, spill)
+            state.one_shot(active_part(clip), a, b, seg, _spill(pieces, i))
         keyed.append((seg.motion, seg.start_frame, seg.end_frame))
     if not keyed:
         raise InputError("no segment matched a motion with a 3D action to key (all still, "
@@ -160,6 +154,17 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
     deltas, root, facing = inertialise(deltas, root, facing, state.boundaries, blend,
                                        int(round(HALF_TURN_SECONDS * fps)))
     return Performance(deltas, root, facing, keyed, state.timing)
+
+
+def _spill(pieces, i):
+    """The last frame a one-shot clip of piece ``i`` may play on to: the end of the held
+    stretch after it (a fall finishes before the lying is held)."""
+    spill = pieces[i][2]
+    for _, _, after, later, _ in pieces[i + 1:]:
+        if later is not None:
+            break
+        spill = after
+    return spill
 
 
 class _Bake:
