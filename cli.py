@@ -103,8 +103,8 @@ def _cmd_capture(args):
                                             end=args.end, plate=plate, threshold=args.threshold,
                                             nla=args.nla,
                                             follow=FollowParams(args.person_height, args.fov,
-                                                                args.camera_height,
-                                                                args.camera_tilt))
+                                                                camera_height=args.camera_height,
+                                                                camera_pitch=args.camera_tilt))
         seconds = time.perf_counter() - t0
         if args.bvh:
             from .addon.services.bvh_export import export_bvh
@@ -297,14 +297,16 @@ def _add_build(sub):
     b.set_defaults(func=_cmd_build)
 
 
-def _fitted_or_float(text):
-    """A number, or None for "fitted" (the value is found from the footage)."""
-    if text == "fitted":
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected degrees or 'fitted', got {text!r}") from None
+def _number_or(word):
+    """An argparse type: a number, or None for ``word`` (the value is found from the footage)."""
+    def parse(text):
+        if text == word:
+            return None
+        try:
+            return float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected degrees or {word!r}, got {text!r}") from None
+    return parse
 
 
 def _add_capture(sub):
@@ -329,13 +331,14 @@ def _add_capture(sub):
     c.add_argument("--person-height", type=float, default=follow.person_height, metavar="M",
                    help="height of the person in the footage in metres: the scale of the "
                         "matched camera")
-    c.add_argument("--fov", type=float, default=follow.field_of_view, metavar="DEG",
-                   help="horizontal field of view of the footage's camera (the default suits an "
-                        "unknown phone, webcam or CCTV camera)")
+    c.add_argument("--fov", type=_number_or("footage"), default="footage", metavar="DEG",
+                   help="horizontal field of view of the footage's camera, or 'footage': the lens "
+                        "the file records (phones write it), else "
+                        f"{follow.unknown_field_of_view:g}° (an unknown camera)"),
     c.add_argument("--camera-height", type=float, default=follow.camera_height, metavar="M",
                    help="height of the footage's camera above the floor (0: from the person's "
                         "height)")
-    c.add_argument("--camera-tilt", type=_fitted_or_float, default="fitted", metavar="DEG",
+    c.add_argument("--camera-tilt", type=_number_or("fitted"), default="fitted", metavar="DEG",
                    help="downward tilt of the footage's camera, or 'fitted' to the footage")
     c.add_argument("--nla", action="store_true",
                    help="one NLA strip per segment (blending in) instead of one baked action")

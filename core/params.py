@@ -70,7 +70,8 @@ class FollowParams:
     """How keying recovers the footage's camera to follow the performer (issue 16)."""
 
     person_height: float = 1.75   # metres: the scale of the scene, unless the camera's height is given
-    field_of_view: float = 60.0   # horizontal degrees of an unknown camera (phones, webcams, CCTV)
+    field_of_view: float | None = None   # horizontal degrees; None: the footage's own lens, else ...
+    unknown_field_of_view: float = 60.0  # ... an unknown camera's (phones, webcams, CCTV)
     camera_height: float = 0.0    # metres above the floor; 0: from the person's height
     camera_pitch: float | None = None   # degrees down; None: fitted, around the matched view's elevation
 

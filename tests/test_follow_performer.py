@@ -344,3 +344,18 @@ def test_a_gait_where_the_person_stays_put_is_held_not_walked():
     path[80:, 0] = np.arange(n - 80) * 3.0 / fps + path[79, 0]
     moving = bake_performance(segs, n, fps, path=path)
     assert [k[0] for k in moving.keyed] == ["walk", "fall", "run"]
+
+
+def test_the_camera_takes_the_lens_the_footage_records():
+    from eigenmotion.core.footage.lens import horizontal_fov
+    from eigenmotion.core.params import FollowParams
+
+    track = _filmed(_camera(15.0, 2.2), _across_and_away(60))
+    segs = [Segment("walk", 0, 59, 0.3, 1.0, True, (0.0, 30.0), ())]
+    doc = {"fps": 25.0, "frame_count": 60, "size": list(SIZE), "track": track.to_json(),
+           "focal_35mm": 26.0}
+    fov = horizontal_fov(26.0, SIZE)
+    camera = follow_performer(doc, segs).camera
+    assert camera.focal_px == pytest.approx(SIZE[0] / 2 / np.tan(np.radians(fov / 2)))
+    given = follow_performer(doc, segs, params=FollowParams(field_of_view=60.0)).camera
+    assert given.focal_px == pytest.approx(_camera().focal_px)

@@ -26,8 +26,9 @@ def footage_path(settings):
 
 def follow_params(s):
     """The capture settings' :class:`~...core.params.FollowParams`."""
-    return FollowParams(s.person_height, s.field_of_view, s.camera_height,
-                        s.camera_pitch if s.use_camera_pitch else None)
+    return FollowParams(s.person_height, s.field_of_view if s.use_field_of_view else None,
+                        camera_height=s.camera_height,
+                        camera_pitch=s.camera_pitch if s.use_camera_pitch else None)
 
 
 def _inputs(context):

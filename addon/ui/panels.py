@@ -203,13 +203,14 @@ class EIGENMOTION_PT_footage_camera(_EigenmotionPanel, bpy.types.Panel):
         s = context.scene.eigenmotion.capture
         layout.use_property_split = True
         layout.prop(s, "person_height")
-        layout.prop(s, "field_of_view")
+        for use, value, heading in (("use_field_of_view", "field_of_view", "Field of View"),
+                                    ("use_camera_pitch", "camera_pitch", "Tilt")):
+            row = layout.row(heading=heading)
+            row.prop(s, use, text="")
+            sub = row.row()
+            sub.active = getattr(s, use)
+            sub.prop(s, value, text="")
         layout.prop(s, "camera_height")
-        row = layout.row(heading="Tilt")
-        row.prop(s, "use_camera_pitch", text="")
-        sub = row.row()
-        sub.active = s.use_camera_pitch
-        sub.prop(s, "camera_pitch", text="")
 
 
 CLASSES = (EIGENMOTION_PT_main, EIGENMOTION_PT_database, EIGENMOTION_UL_takes,

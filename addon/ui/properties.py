@@ -167,10 +167,13 @@ class EIGENMOTION_PG_capture(bpy.types.PropertyGroup):
     person_height: FloatProperty(
         name="Person Height", default=_FOLLOW.person_height, min=0.5, max=2.5, unit="LENGTH",
         description="Height of the person in the footage: the scale of the matched camera")
+    use_field_of_view: BoolProperty(
+        name="Set Field of View", default=False,
+        description="Give the camera's field of view instead of the lens the footage records "
+                    "(else that of an unknown phone, webcam or CCTV camera)")
     field_of_view: FloatProperty(
-        name="Field of View", default=_FOLLOW.field_of_view, min=1.0, max=170.0,
-        description="Horizontal field of view of the footage's camera (deg); the default suits "
-                    "an unknown phone, webcam or CCTV camera")
+        name="Field of View", default=_FOLLOW.unknown_field_of_view, min=1.0, max=170.0,
+        description="Horizontal field of view of the footage's camera (deg)")
     camera_height: FloatProperty(
         name="Camera Height", default=_FOLLOW.camera_height, min=0.0, unit="LENGTH",
         description="Height of the footage's camera above the floor; 0: from the person's height")

@@ -10,6 +10,7 @@ from ..errors import InputError
 from ..jobs import Progress, drive
 from ..method.database import MotionDatabase
 from .capture import CaptureAnalyzer, segments_to_json
+from .lens import focal_35mm
 from .silhouettes import silhouettes
 from .video import open_footage
 
@@ -36,6 +37,7 @@ def iter_capture_video(video, database, start=0, end=None, plate=None, threshold
     segments = analyzer.segments()
     doc = segments_to_json(video, info.fps, decoded, db.path or "", segments,
                            analyzer.track(), (info.width, info.height))
+    doc["focal_35mm"] = focal_35mm(video)
     return doc, segments
 
 

@@ -137,7 +137,8 @@ def _predicted_tops(contact, size, focal, pitch, heights, person_height):
 
 def fit_footage_camera(track, size, upright, elevation_deg=0.0,
                        person_height=FollowParams.person_height,
-                       hfov_deg=FollowParams.field_of_view, camera_height=None, pitch_deg=None):
+                       hfov_deg=FollowParams.unknown_field_of_view, camera_height=None,
+                       pitch_deg=None):
     """Fit the camera of a clip from its person track.
 
     Parameters

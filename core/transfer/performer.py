@@ -13,13 +13,15 @@ import numpy as np
 
 from ..avatar.motion_library import loops
 from ..errors import InputError
+from ..footage.lens import horizontal_fov
 from ..footage.track import PersonTrack
 from ..params import FollowParams
 from . import observed
 from .footage_camera import FootageCamera, fit_footage_camera
 from .timeline import Performance, bake_performance, library_clip
 
-__all__ = ["FollowedPerformance", "follow_performer", "upright_frames", "check_follow_params"]
+__all__ = ["FollowedPerformance", "follow_performer", "upright_frames", "check_follow_params",
+           "field_of_view"]
 
 MIN_UPRIGHT = 5   # frames of upright figure the camera's scale is read from, at least
 UPRIGHT_ASPECT = 2.0   # a standing person's outline is at least this much taller than wide
@@ -50,9 +52,9 @@ def check_follow_params(params):
         return not (isinstance(value, (int, float)) and lo <= value <= hi)
     if bad(params.person_height, 0.3, 3.0):
         raise InputError(f"the person's height must be 0.3-3 m, got {params.person_height!r}")
-    if bad(params.field_of_view, 1.0, 170.0):
-        raise InputError(f"the field of view must be within 1-170 degrees, got "
-                         f"{params.field_of_view!r}")
+    for fov in (params.field_of_view, params.unknown_field_of_view):
+        if fov is not None and bad(fov, 1.0, 170.0):
+            raise InputError(f"the field of view must be within 1-170 degrees, got {fov!r}")
     if bad(params.camera_height, 0.0, 1000.0):
         raise InputError(f"the camera's height must be 0 (from the person's height) or up to "
                          f"1000 m, got {params.camera_height!r}")
@@ -60,6 +62,17 @@ def check_follow_params(params):
         raise InputError(f"the camera's tilt must be within ±89 degrees, got "
                          f"{params.camera_pitch!r}")
     return params
+
+
+def field_of_view(doc, params):
+    """Horizontal field of view (degrees) to fit the camera with: the user's, else the one
+    the footage's own lens gives (its recorded 35 mm-equivalent focal length), else an
+    unknown camera's."""
+    if params.field_of_view is not None:
+        return float(params.field_of_view)
+    if doc.get("focal_35mm") and doc.get("size"):
+        return horizontal_fov(doc["focal_35mm"], doc["size"])
+    return float(params.unknown_field_of_view)
 
 
 def upright_frames(segments, track):
@@ -141,7 +154,7 @@ def follow_performer(doc, segments, clip_for=library_clip, first_frame=0, params
         try:
             camera = fit_footage_camera(
                 track, doc["size"], upright_frames(segments, track), _prior_elevation(segments),
-                person_height=params.person_height, hfov_deg=params.field_of_view,
+                person_height=params.person_height, hfov_deg=field_of_view(doc, params),
                 camera_height=params.camera_height or None, pitch_deg=params.camera_pitch)
         except InputError as exc:
             note = str(exc)    # reported with the result; the performance is keyed in place
