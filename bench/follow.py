@@ -43,7 +43,7 @@ import tempfile
 import cv2
 import numpy as np
 
-from eigenmotion.core import MotionDatabase
+from eigenmotion.core import InputError, MotionDatabase
 from eigenmotion.core.avatar.motion_library import build_clip, loops
 from eigenmotion.core.footage.service import capture_video
 from eigenmotion.core.params import FollowParams
@@ -249,7 +249,11 @@ def run_le2i(db):
         video = LE2I / row["room"] / "Videos" / row["video"]
         fps = float(row["fps"])
         doc, segments, _ = capture_video(str(video), db)
-        followed = follow_performer(doc, segments)
+        try:
+            followed = follow_performer(doc, segments)
+        except InputError as exc:     # nothing to key (all still or unknown): said, counted
+            print(f"{row['room']} {row['video']}: not keyed: {exc}")
+            continue
         perf = followed.performance
         gaits = [t for t in perf.timing if t["steps_per_second"]]
         speeds = []

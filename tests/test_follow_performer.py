@@ -359,3 +359,9 @@ def test_the_camera_takes_the_lens_the_footage_records():
     assert camera.focal_px == pytest.approx(SIZE[0] / 2 / np.tan(np.radians(fov / 2)))
     given = follow_performer(doc, segs, params=FollowParams(field_of_view=60.0)).camera
     assert given.focal_px == pytest.approx(_camera().focal_px)
+
+
+def test_a_take_that_is_all_walking_on_the_spot_is_still_keyed():
+    segs = [Segment("walk", 0, 59, 0.3, 1.0, True, (0.0, 0.0), ())]
+    perf = bake_performance(segs, 60, 25.0, path=np.tile([0.5, 4.0], (60, 1)))
+    assert [k[0] for k in perf.keyed] == ["walk"]    # nothing else to hold: walked in place

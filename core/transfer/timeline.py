@@ -130,12 +130,8 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
         a, b = max(seg.start_frame - first_frame, 0), min(seg.end_frame - first_frame, n_frames - 1)
         if b < a:
             continue
-        clip, still = clip_for(seg), seg.motion == "still"
-        if clip is not None and clip.spec.loops and clip.spec.steps and state.stays_put(a, b):
-            # A gait carries a person across the floor: one who stays put (lying after a
-            # fall, answered `run`) is not walking, so the pose reached is held.
-            clip, still = None, True
-        pieces.append((seg, a, b, clip, still))
+        pieces.append((seg, a, b, clip_for(seg), seg.motion == "still"))
+    pieces = _gaits_in_place_held(pieces, state)
     keyed = []
     for i, (seg, a, b, clip, still) in enumerate(pieces):
         if clip is None:
@@ -154,6 +150,16 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
     deltas, root, facing = inertialise(deltas, root, facing, state.boundaries, blend,
                                        int(round(HALF_TURN_SECONDS * fps)))
     return Performance(deltas, root, facing, keyed, state.timing)
+
+
+def _gaits_in_place_held(pieces, state):
+    """Pieces with every gait over which the person does not travel turned into a held
+    stretch: a gait carries a person across the floor, so one who stays put (lying after a
+    fall, answered `run`) is not walking. Only where another piece has a pose to hold."""
+    held = [(seg, a, b, None, True)
+            if clip is not None and clip.spec.loops and clip.spec.steps and state.stays_put(a, b)
+            else (seg, a, b, clip, still) for seg, a, b, clip, still in pieces]
+    return held if any(piece[3] is not None for piece in held) else pieces
 
 
 def _spill(pieces, i):
