@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-follow default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-keyed default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
 
 setup: $(STAMP)
 
@@ -45,17 +45,18 @@ demo: setup
 	./eigenmotion demo
 	./eigenmotion build --out build/demo/library.sqlite
 	./eigenmotion info build/demo/library.sqlite
-	$(PY) -m tools.demo_footage build/demo/footage.avi --motion fall
+	$(PY) -m tools.demo_footage build/demo/footage.avi
 	./eigenmotion capture build/demo/footage.avi --db build/demo/library.sqlite \
 		--plate build/demo/footage.plate.png --open assets/eigenmotion_avatar.blend \
-		--armature EM_Avatar --blend build/demo/captured.blend --json build/demo/captured.json
+		--armature EM_Avatar --blend build/demo/capture.blend --json build/demo/capture.json
+	$(PY) -m tools.demo_footage --score build/demo/capture.json build/demo/footage.truth.json
 
 # Every benchmark prints its table and keeps it in build/bench/<name>.txt (Blender's own
 # log lines left out); `make bench` then pastes them all into docs/benchmarks.md.
 BENCH_OUT := build/bench
 BENCH_LOG := grep --line-buffered -Ev '^([0-9]{2}:[0-9]{2}\.[0-9]{3} |EGL Error)' | tee
 
-bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-follow
+bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-keyed
 	$(PY) -m tools.paste_bench
 
 bench-index: setup
@@ -102,9 +103,9 @@ bench-footage: default-db
 		$(BENCH_LOG) $(BENCH_OUT)/footage.txt
 
 # Scripted avatar takes with a known path and camera, then Le2i (issue 16); a few minutes.
-bench-follow: default-db
-	set -o pipefail; $(PY) -u -m bench.follow 2>&1 | grep --line-buffered -Ev '\| INFO: |Read blend' | \
-		$(BENCH_LOG) $(BENCH_OUT)/follow.txt
+bench-keyed: default-db
+	set -o pipefail; $(PY) -u -m bench.keyed 2>&1 | grep --line-buffered -Ev '\| INFO: |Read blend' | \
+		$(BENCH_LOG) $(BENCH_OUT)/keyed.txt
 
 # Regenerate the bundled avatar .blend, then the contact sheet from it.
 assets: setup

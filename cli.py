@@ -109,7 +109,7 @@ def _cmd_capture(args):
         if args.bvh:
             from .addon.services.bvh_export import export_bvh
 
-            export_bvh(args.armature, args.bvh)
+            export_bvh(args.armature, args.bvh, y_up=not args.bvh_z_up)
         if args.blend:
             bpy.ops.wm.save_as_mainfile(filepath=args.blend)
     else:
@@ -327,6 +327,8 @@ def _add_capture(sub):
                    "(inside Blender the open file is used)")
     c.add_argument("--blend", default="", help="save the file with the keyed armature here")
     c.add_argument("--bvh", default="", help="also export the keyed animation as this BVH file")
+    c.add_argument("--bvh-z-up", action="store_true",
+                   help="write the BVH with Blender's Z-up axes instead of Y up")
     follow = FollowParams()
     c.add_argument("--person-height", type=float, default=follow.person_height, metavar="M",
                    help="height of the person in the footage in metres: the scale of the "

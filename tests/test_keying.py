@@ -243,14 +243,19 @@ def cv2_plate(video):
     return cv2.imread(str(video.with_suffix(".plate.png")))
 
 
-def test_an_unevenly_scaled_armature_is_refused(blend, capture_db, tmp_path):
+@pytest.mark.parametrize("scale,message", [
+    ((1.0, 1.0, 1.7), r"is scaled unevenly \(1, 1, 1.7\): apply its scale"),
+    ((-1.0, 1.0, 1.0), r"is mirrored \(a negative scale\): keyed, its left and right would swap"),
+])
+def test_an_unevenly_scaled_or_mirrored_armature_is_refused(blend, capture_db, tmp_path, scale,
+                                                            message):
     from eigenmotion.addon.services.capture_keying import capture_onto
 
     bpy = blend
     arm, _ = import_rig(bpy, RIGS["quaternius"][0])
-    arm.scale = (1.0, 1.0, 1.7)
+    arm.scale = scale
     bpy.context.view_layer.update()
-    with pytest.raises(InputError, match=r"is scaled unevenly \(1, 1, 1.7\): apply its scale"):
+    with pytest.raises(InputError, match=message):
         capture_onto(str(tmp_path / "none.avi"), str(capture_db), arm.name)
 
 
@@ -401,18 +406,18 @@ def test_a_user_action_loops_when_blender_calls_it_cyclic(blend, cyclic):
     assert clip.n_frames == build_clip("walk").n_frames
 
 
-@pytest.mark.parametrize("scale", [1.0, 0.5])
-def test_bvh_export_is_y_up_metres_and_blender_reads_it_back_in_place(blend, tmp_path, scale):
+@pytest.mark.parametrize("rig,scale", [("quaternius", 1.0), ("quaternius", 0.5),
+                                       ("cesium_man", 1.0)])
+def test_bvh_export_is_y_up_metres_and_blender_reads_it_back_in_place(blend, tmp_path, rig, scale):
     """Oracle: Blender's own BVH importer, with its defaults, puts every joint back where the
-    keyed character had it. The glTF rig is an armature object scaled by 100 (centimetre
-    bones), which Blender's exporter wrote at 1/100; scaled again by ``scale``."""
+    keyed character had it. The Quaternius rig is an armature object scaled by 100
+    (centimetre bones), which Blender's exporter wrote at 1/100; scaled again by ``scale``."""
     from eigenmotion.addon.services.bvh_export import export_bvh
     from eigenmotion.addon.services.keying import key_motion_on
 
     bpy = blend
-    arm, _ = import_rig(bpy, RIGS["quaternius"][0])
-    assert tuple(arm.scale) == pytest.approx((100.0,) * 3)
-    arm.scale = (100.0 * scale,) * 3
+    arm, _ = import_rig(bpy, RIGS[rig][0])
+    arm.scale = tuple(v * scale for v in arm.scale)
     bpy.context.view_layer.update()
     clip = build_clip("walk")
     key_motion_on(arm, clip.deltas, clip.root)
@@ -434,8 +439,9 @@ def test_bvh_export_is_y_up_metres_and_blender_reads_it_back_in_place(blend, tmp
         assert len(shared) >= 15
         err = max(np.linalg.norm(got[n] - want[n]) for n in shared)
         assert err < 0.01 * scale, (f, err)     # within a centimetre at the fingertips
-    travelled = np.linalg.norm(before[37]["Hips"] - before[1]["Hips"])
-    assert travelled > 1.0 * scale      # the walk's travel is in the file, not lost
+    hips = {"quaternius": "Hips", "cesium_man": "Skeleton_torso_joint_1"}[rig]
+    travelled = np.linalg.norm(before[37][hips] - before[1][hips])
+    assert travelled > 0.5 * scale      # the walk's travel is in the file, not lost
 
 
 @pytest.mark.parametrize("settings,message", [
@@ -454,3 +460,32 @@ def test_bad_camera_settings_are_refused_before_any_work(blend, capture_db, tmp_
     with pytest.raises(InputError, match=message):   # before the (missing) video is opened
         capture_onto(str(tmp_path / "missing.avi"), str(capture_db), arm.name,
                      follow=FollowParams(**settings))
+
+
+def test_a_mixamo_named_rig_built_here_is_keyed_and_walks(blend):
+    """A rig with Mixamo's bone names (the avatar's skeleton renamed): the preset is found,
+    the legs move, the hips travel and the feet stay at the floor."""
+    from eigenmotion.addon.services.avatar import build_armature
+    from eigenmotion.addon.services.keying import key_motion_on
+    from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS
+
+    bpy = blend
+    arm = build_armature(bpy.context.scene.collection)
+    names = TARGET_MAPS["mixamo"]
+    for bone in arm.data.bones:
+        bone.name = names.get(bone.name, bone.name)
+    clip = build_clip("walk")
+    _, preset = key_motion_on(arm, clip.deltas, clip.root)
+    assert preset == "mixamo"
+    assert {"mixamorig:LeftLeg", "mixamorig:RightArm"} <= moving_bones(arm, range(1, 38, 4))
+    scene = bpy.context.scene
+    feet, hips = [], []
+    for f in range(1, 38, 3):
+        scene.frame_set(f)
+        world = arm.matrix_world
+        feet.append(min((world @ arm.pose.bones[f"mixamorig:{s}Foot"].head).z for s in ("Left", "Right")))
+        hips.append(np.array(world @ arm.pose.bones["mixamorig:Hips"].head))
+    rest_foot = min((arm.matrix_world @ arm.data.bones[f"mixamorig:{s}Foot"].head_local).z
+                    for s in ("Left", "Right"))
+    assert abs(np.median(feet) - rest_foot) < 0.02 and min(feet) > rest_foot - 0.02
+    assert np.linalg.norm(hips[-1] - hips[0]) > 1.0

@@ -1,6 +1,6 @@
 """Footage of the avatar performing a scripted take along a known floor path, with its truth.
 
-A developer helper for ``bench/follow.py`` (needs the bpy module and the
+A developer helper for ``bench/keyed.py`` (needs the bpy module and the
 package loaded). A take is a list of (motion, waypoint, speed) steps: a
 cyclic motion walks (or runs) from where the last step ended to its waypoint
 at its speed; any other motion stays where it is for its frame count. The

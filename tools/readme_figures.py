@@ -5,9 +5,10 @@
   found in it, and for the segment that covers the motion its footage
   template (top) above the matched database template (bottom), motion on the
   left and posture on the right, exactly as the Capture panel previews it.
-* ``docs/keyed_result.png`` — the same capture keyed onto a character (the
-  bundled avatar with its ``slim`` body), rendered with Workbench through the
-  footage camera the capture fitted and laid over the footage frame it keys.
+* ``docs/keyed_result.png`` — footage frames (top) above the same capture
+  keyed onto a character (the bundled avatar with its ``slim`` body),
+  rendered with Workbench through the footage camera the capture fitted and
+  laid over the frame it keys (bottom).
 
 Everything is made by project code from project assets; no shared data.
 
@@ -106,10 +107,12 @@ def keyed_figure(video, db_path, plate, out, tmp):
     cy, cx = (ys.min() + ys.max()) // 2, (xs.min() + xs.max()) // 2
     tiles = []
     for f, over, _ in overlays:
-        pad = cv2.copyMakeBorder(over.astype(np.uint8), half, half, half, half, cv2.BORDER_REPLICATE)
-        crop = pad[cy:cy + 2 * half, cx:cx + 2 * half]
-        tiles.append(_label(cv2.resize(crop, (200, 200), interpolation=cv2.INTER_CUBIC),
-                            f"footage frame {f - 1}"))
+        pair = []
+        for picture in (frames[f], over.astype(np.uint8)):    # the footage, then keyed over it
+            pad = cv2.copyMakeBorder(picture, half, half, half, half, cv2.BORDER_REPLICATE)
+            crop = pad[cy:cy + 2 * half, cx:cx + 2 * half]
+            pair.append(cv2.resize(crop, (200, 200), interpolation=cv2.INTER_CUBIC))
+        tiles.append(np.concatenate([_label(pair[0], f"footage frame {f - 1}"), pair[1]], axis=0))
     cv2.imwrite(str(out), np.concatenate(tiles, axis=1))
     return report
 

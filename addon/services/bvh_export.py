@@ -62,11 +62,12 @@ def _frames(arm, bones, start, end):
     return np.array(turns), np.array(roots)
 
 
-def export_bvh(armature, path, frame_start=None, frame_end=None):
+def export_bvh(armature, path, frame_start=None, frame_end=None, y_up=True):
     """Write ``armature``'s current animation to ``path`` as BVH; returns the path.
 
-    The frame range defaults to the scene's. Raises :class:`InputError` for a
-    missing armature, an unanimated one, or an unwritable path.
+    The frame range defaults to the scene's; ``y_up=False`` keeps Blender's Z-up
+    axes (still in world metres). Raises :class:`InputError` for a missing
+    armature, an unanimated one, or an unwritable path.
     """
     arm = bpy.data.objects.get(armature) if isinstance(armature, str) else armature
     if arm is None or arm.type != "ARMATURE":
@@ -89,7 +90,8 @@ def export_bvh(armature, path, frame_start=None, frame_end=None):
     text = bvh_text([b.name for b in bones],
                     [index[b.parent.name] if b.parent is not None and b is not bones[0] else -1
                      for b in bones],
-                    heads, turns, roots, scene.render.fps / scene.render.fps_base, ends=tails)
+                    heads, turns, roots, scene.render.fps / scene.render.fps_base, ends=tails,
+                    y_up=y_up)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         with os.fdopen(fd, "w") as fh:

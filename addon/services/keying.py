@@ -148,6 +148,9 @@ def check_uniform_scale(arm):
     hips path in such a space shear the character (feet far under the floor)."""
     m3 = np.array(arm.matrix_world)[:3, :3]
     scale = np.linalg.norm(m3, axis=0)
+    if np.linalg.det(m3) < 0:
+        raise InputError(f"armature {arm.name!r} is mirrored (a negative scale): keyed, its left "
+                         "and right would swap; make its scale positive and apply it first")
     if scale.max() - scale.min() > 1e-4 * scale.max():
         raise InputError(f"armature {arm.name!r} is scaled unevenly ({', '.join(f'{v:g}' for v in scale)}): "
                          "apply its scale (Object › Apply › Scale) or make it uniform first")

@@ -14,6 +14,8 @@ class EIGENMOTION_OT_export_bvh(ReportingOperator, bpy.types.Operator):
     bl_options = {"REGISTER"}
 
     filepath: bpy.props.StringProperty(subtype="FILE_PATH", default="capture.bvh")
+    y_up: bpy.props.BoolProperty(name="Y Up", default=True,
+                                 description="Y up, as other tools expect; off: Blender's Z up")
 
     @classmethod
     def poll(cls, context):
@@ -25,7 +27,8 @@ class EIGENMOTION_OT_export_bvh(ReportingOperator, bpy.types.Operator):
         return {"RUNNING_MODAL"}
 
     def run(self, context):
-        return f"Exported {export_bvh(context.scene.eigenmotion.capture.target, self.filepath)}"
+        target = context.scene.eigenmotion.capture.target
+        return f"Exported {export_bvh(target, self.filepath, y_up=self.y_up)}"
 
 
 CLASSES = (EIGENMOTION_OT_export_bvh,)

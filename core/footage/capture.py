@@ -65,6 +65,21 @@ class Segment:
     entry_id: int = -1
     thumbnail: np.ndarray | None = None
 
+    @classmethod
+    def from_json(cls, doc):
+        """A segment of a capture document (the inverse of :meth:`to_json`; a view is kept
+        for a matched motion, as capture reports one only there)."""
+        try:
+            motion = str(doc["motion"])
+            view = (float(doc["view"]["azimuth_deg"]), float(doc["view"]["elevation_deg"]))
+            matched = motion not in (STILL, UNKNOWN) and bool(doc["accepted"])
+            return cls(motion, int(doc["start_frame"]), int(doc["end_frame"]),
+                       float(doc["distance"]), float(doc["threshold"]), bool(doc["accepted"]),
+                       view if matched else None,
+                       tuple((str(c["motion"]), float(c["distance"])) for c in doc["candidates"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"a capture segment is malformed ({exc!r})") from None
+
     def to_json(self):
         az, el = self.view if self.view is not None else (0.0, 0.0)
         threshold = self.threshold if np.isfinite(self.threshold) else 1e308

@@ -29,7 +29,7 @@ def _zxy_degrees(r):
     return np.degrees(np.stack([z, x, y], axis=-1))
 
 
-def bvh_text(names, parents, heads, turns, root_positions, fps, ends=None):
+def bvh_text(names, parents, heads, turns, root_positions, fps, ends=None, y_up=True):
     """The BVH document of a skeleton's motion.
 
     Parameters
@@ -48,6 +48,8 @@ def bvh_text(names, parents, heads, turns, root_positions, fps, ends=None):
     ends : ndarray, shape (n, 3), optional
         Rest tail of each joint's bone (world metres, Blender axes): the end sites of
         the leaves (default: 5 cm up from the joint).
+    y_up : bool, default True
+        Write Y up (the convention); False keeps Blender's Z-up axes.
 
     Returns
     -------
@@ -58,7 +60,7 @@ def bvh_text(names, parents, heads, turns, root_positions, fps, ends=None):
         raise InputError("a BVH skeleton needs one root and every parent before its children")
     if not fps > 0:
         raise InputError(f"the frame rate must be positive, got {fps}")
-    c = BLENDER_TO_BVH
+    c = BLENDER_TO_BVH if y_up else np.eye(3)
     heads = np.asarray(heads, dtype=np.float64) @ c.T
     turns = np.einsum("ij,tnjk,lk->tnil", c, np.asarray(turns, dtype=np.float64), c)
     root = np.asarray(root_positions, dtype=np.float64) @ c.T

@@ -1,4 +1,4 @@
-"""Does the keyed performance follow the performer? (``make bench-follow``, issue 16).
+"""Does the keyed performance follow the performer? (``make bench-keyed``, issue 16).
 
 Two parts.
 
@@ -24,14 +24,16 @@ soles from their own skin), with the standing foot pinned and without: how
 much of the hips' travel over the floor the standing sole slips, and how far
 the soles go under the floor.
 
-**Le2i, without truth.** Every Le2i video is captured and keyed the same way.
-All videos of a room share one camera, so the spread of the fitted camera
+**Le2i.** When a labelled fall is keyed as falling (the keyed hips first
+10 cm under standing, within 3 s of the labelled start), against that start:
+the median of the error in seconds. And, without truth: every Le2i video is
+captured and keyed the same way. All videos of a room share one camera, so the spread of the fitted camera
 height and tilt across them says how reliable the fit is; and the keyed
 walking speed and cadence (medians and quartiles over the gait segments of
 at least a second) should be a person's (about 0.5–1.5 m/s and 1.4–2.2
 steps a second indoors), against the stretched clip's before.
 
-Usage: python -m bench.follow [--db build/demo/library.sqlite] [--takes-only] [--le2i-only]
+Usage: python -m bench.keyed [--db build/demo/library.sqlite] [--takes-only] [--le2i-only]
 """
 
 import argparse
@@ -44,15 +46,15 @@ import cv2
 import numpy as np
 
 from eigenmotion.core import InputError, MotionDatabase
-from eigenmotion.core.avatar.motion_library import build_clip, loops
 from eigenmotion.core.footage.service import capture_video
 from eigenmotion.core.params import FollowParams
-from eigenmotion.core.rotations import matrix_to_quaternion
 from eigenmotion.core.transfer.footage_camera import FootageCamera
 from eigenmotion.core.transfer.performer import follow_performer
 from tools.package_alias import ROOT
+from tools.take_scores import old_keying, score_take, turns
 
 LE2I = ROOT.parent / "shared" / "data" / "le2i"
+DROP = 0.1   # metres the keyed hips come down by when a keyed fall has begun
 # (name, size, height m, tilt deg, horizontal field of view deg)
 CAMERAS = (("low", (640, 480), 1.3, 5.0, 65.0), ("cctv", (320, 240), 2.5, 20.0, 60.0),
            ("ceiling", (640, 480), 2.9, 30.0, 75.0), ("narrow", (320, 240), 1.8, 12.0, 50.0))
@@ -68,66 +70,6 @@ def takes():
             ("walk+fall", (-2.0, 6.0), (Step("walk", (0.0, 5.5), 1.0), Step("fall", frames=60),
                                         Step("still", frames=45))),
             ("run", (-3.0, 7.0), (Step("run", (3.0, 7.0), 3.0),)))
-
-
-def _turns(deltas):
-    """Largest rotation of any bone from one frame to the next (degrees)."""
-    q = matrix_to_quaternion(deltas)
-    dots = np.clip(np.abs((q[1:] * q[:-1]).sum(-1)), 0.0, 1.0)
-    return float(np.degrees(2 * np.arccos(dots)).max()) if len(q) > 1 else 0.0
-
-
-def _old_keying(segments, fps):
-    """(speed m/s, steps/s) the stretched library clip gave cyclic segments (frame-weighted)."""
-    speeds, cadences, weights = [], [], []
-    for s in segments:
-        if not (s.accepted and loops(s.motion)):
-            continue
-        clip = build_clip(s.motion)
-        seconds = (s.end_frame - s.start_frame + 1) / fps
-        speeds.append(np.linalg.norm(clip.root[-1, :2] - clip.root[0, :2]) / seconds)
-        cadences.append(clip.spec.steps / seconds)
-        weights.append(seconds)
-    if not weights:
-        return float("nan"), float("nan")
-    return float(np.average(speeds, weights=weights)), float(np.average(cadences, weights=weights))
-
-
-def _cadence(timing, first, last):
-    """Frame-weighted steps/s of the keyed gait segments overlapping first..last, and sources."""
-    rows = [t for t in timing if t["steps_per_second"] and t["last"] >= first and t["first"] <= last]
-    if not rows:
-        return float("nan"), "-"
-    w = [min(t["last"], last) - max(t["first"], first) + 1 for t in rows]
-    return (float(np.average([t["steps_per_second"] for t in rows], weights=w)),
-            "/".join(sorted({t["cadence"] for t in rows})))
-
-
-def score_take(truth, doc, segments, fps, params):
-    """One row of the scripted-take table."""
-    followed = follow_performer(doc, segments, params=params)
-    perf, true = followed.performance, truth["performance"]
-    error = np.linalg.norm(perf.root[:, :2] - true.root[:, :2], axis=1)
-    distance = np.linalg.norm(true.root[:, :2], axis=1)
-    travel = [s for s in truth["segments"] if loops(s.motion)]
-    a, b = travel[0].start_frame + 5, travel[-1].end_frame - 5     # away from the ends
-    speed = lambda root: np.linalg.norm(np.diff(root[a:b + 1, :2], axis=0), axis=1).sum() / ((b - a) / fps)  # noqa: E731
-    facing = np.degrees(np.abs(np.angle(np.exp(1j * (perf.facing[a:b + 1] - true.facing[a:b + 1])))))
-    cadence, source = _cadence(perf.timing, a, b)
-    true_cadence, _ = _cadence(true.timing, a, b)
-    fall = [s for s in truth["segments"] if s.motion == "fall"]
-    keyed_falls = [t for t in perf.keyed if t[0] == "fall"]
-    onset = (keyed_falls[0][1] - fall[0].start_frame) if fall and keyed_falls else None
-    cam = followed.camera
-    return {"performance": perf, "camera": cam, "note": followed.note, "path_median": float(np.median(error)),
-            "path_p90": float(np.percentile(error, 90)),
-            "path_share": float(np.median(error / distance)),
-            "speed": speed(perf.root) / speed(true.root), "facing": float(np.median(facing)),
-            "cadence": cadence / true_cadence, "source": source,
-            "fall_onset": onset, "fall_missing": bool(fall) and not keyed_falls,
-            "pop": _turns(perf.deltas), "true_pop": _turns(true.deltas),
-            "old": _old_keying(segments, fps),
-            "true_speed": speed(true.root), "true_cadence": true_cadence}
 
 
 def run_takes(db, fps=30.0):
@@ -171,7 +113,7 @@ def print_take_totals(rows):
     print()
     print(f"{'field of view':<14} {'takes':>5} {'height err':>10} {'tilt err':>8} {'path med':>8} "
           f"{'path/dist':>9} {'speed':>9} {'cadence':>9} {'facing':>7} {'max turn':>8} "
-          f"{'truth':>6} {'old speed':>9} {'old cadence':>11}")
+          f"{'truth':>6} {'bind':>4} {'old speed':>9} {'old cadence':>11}")
     for known in (False, True):
         rs = [r for r in rows if r["fov_known"] == known and r["camera"] is not None]
         if not rs:
@@ -183,12 +125,13 @@ def print_take_totals(rows):
               f"{med([r['path_median'] for r in rs]):7.2f}m {med([r['path_share'] for r in rs]):9.1%} "
               f"{med([r['speed'] for r in rs]):8.2f}× {med([r['cadence'] for r in rs]):8.2f}× "
               f"{med([r['facing'] for r in rs]):6.1f}° {max(r['pop'] for r in rs):7.1f}° "
-              f"{max(r['true_pop'] for r in rs):5.1f}° "
+              f"{max(r['true_pop'] for r in rs):5.1f}° {sum(r['bind'] for r in rs):4d} "
               f"{med([r['old'][0] / r['true_speed'] for r in rs]):8.2f}× "
               f"{med([r['old'][1] / r['true_cadence'] for r in rs]):10.2f}×")
 
 
-RIGS = (("quaternius/modular_men_Casual.glb", "unity_quaternius"), ("CesiumMan.glb", "cesium_man"))
+RIGS = (("quaternius/modular_men_Casual.glb", "unity_quaternius"),
+        ("quaternius/modular_men_Suit.glb", "unity_quaternius"), ("CesiumMan.glb", "cesium_man"))
 AVATARS = ROOT.parent / "shared" / "data" / "avatars"
 
 
@@ -217,6 +160,7 @@ def feet_rows(performances):
         floor_z = min(float(p[:, 2].min()) for _, p in skeleton.soles)
         for lock in (False, True):
             slipped = travelled = 0.0
+            frames = 0
             under = 0.0
             for perf in performances:
                 rot, offset = transfer(perf.deltas, perf.root, skeleton, mapping, facing=perf.facing,
@@ -225,20 +169,24 @@ def feet_rows(performances):
                 hips = joints[:, mapped["Hips"], :2]
                 for side, spans in stances(perf.deltas, perf.root).items():
                     sole = soles_of(skeleton, mapped)(side, rot, joints)
-                    metres, _ = stance_slip(sole, spans)
+                    metres, counted = stance_slip(sole, spans)
                     slipped += metres
+                    frames += counted
                     travelled += sum(np.linalg.norm(np.diff(hips[a + 3:b - 2], axis=0), axis=1).sum()
                                      for a, b in spans if b - a > 6)
                     under = max(under, floor_z - float(sole[..., 2].min()))
-            rows.append((path.split("/")[-1], lock, slipped / max(travelled, 1e-9), under))
+            rows.append((path.split("/")[-1], lock, slipped / max(travelled, 1e-9), under,
+                         100 * slipped / max(frames, 1)))
     return rows
 
 
 def print_feet(rows):
     print()
-    print(f"{'rig':<26} {'feet':<8} {'slip/travel':>11} {'soles under floor':>17}")
-    for rig_name, lock, share, under in rows:
-        print(f"{rig_name:<26} {'pinned' if lock else 'free':<8} {share:11.1%} {under * 100:14.1f} cm")
+    print(f"{'rig':<26} {'feet':<8} {'slip/travel':>11} {'skate cm/frame':>14} "
+          f"{'soles under floor':>17}")
+    for rig_name, lock, share, under, skate in rows:
+        print(f"{rig_name:<26} {'pinned' if lock else 'free':<8} {share:11.1%} {skate:14.2f} "
+              f"{under * 100:14.1f} cm")
 
 
 def run_le2i(db):
@@ -262,18 +210,36 @@ def run_le2i(db):
             if b - a >= fps:
                 step = np.linalg.norm(np.diff(perf.root[a:b + 1, :2], axis=0), axis=1)
                 speeds.append((b - a, step.sum() / ((b - a) / fps)))
+        onset = None
+        if row["label"] == "fall":
+            # When the keyed hips are first 10 cm under standing, within 3 s of the labelled
+            # start (1-based in the labels), against that start, in seconds.
+            start = int(row["fall_start_frame"]) - 1
+            near = np.arange(max(0, start - int(3 * fps)), min(len(perf.root), start + int(3 * fps)))
+            low = near[perf.root[near, 2] < -DROP]
+            onset = (int(low[0]) - start) / fps if low.size else None
         out.append({"room": row["room"], "camera": followed.camera, "speeds": speeds,
+                    "fall": row["label"] == "fall", "fall_onset": onset,
                     "cadences": [(t["last"] - t["first"], t["steps_per_second"], t["cadence"])
-                                 for t in gaits], "old": _old_keying(segments, fps),
-                    "pop": _turns(perf.deltas)})
+                                 for t in gaits], "old": old_keying(segments, fps),
+                    "pop": turns(perf.deltas)})
     return out
+
+
+def _onsets(rs):
+    """'median |onset| s (n of falls keyed as falling)' of the keyed hips' drop."""
+    falls = [r for r in rs if r["fall"]]
+    found = [abs(r["fall_onset"]) for r in falls if r["fall_onset"] is not None]
+    if not found:
+        return f"- (0 of {len(falls)})"
+    return f"{statistics.median(found):.2f} ({len(found)} of {len(falls)})"
 
 
 def print_le2i(results):
     print()
     print(f"{'room':<15} {'videos':>6} {'camera m (IQR)':>16} {'tilt ° (IQR)':>14} "
           f"{'speed m/s (IQR)':>16} {'steps/s (IQR)':>14} {'from steps':>10} {'old speed':>9} "
-          f"{'old steps':>9} {'max turn':>8}")
+          f"{'old steps':>9} {'max turn':>8} {'fall onset s (med |.|)':>22}")
     for room in sorted({r["room"] for r in results}):
         rs = [r for r in results if r["room"] == room]
         cams = [r["camera"] for r in rs if r["camera"] is not None]
@@ -288,7 +254,7 @@ def print_le2i(results):
               f"{t[1]:5.1f} ({t[0]:.0f}-{t[2]:.0f}) {speeds[1]:5.2f} ({speeds[0]:.2f}-{speeds[2]:.2f}) "
               f"{steps[1]:4.2f} ({steps[0]:.1f}-{steps[2]:.1f}) {from_steps:10.0%} "
               f"{statistics.median(o[0] for o in old):9.2f} {statistics.median(o[1] for o in old):9.2f} "
-              f"{max(r['pop'] for r in rs):7.1f}°")
+              f"{max(r['pop'] for r in rs):7.1f}° {_onsets(rs):>22}")
 
 
 def main(argv=None):
