@@ -157,3 +157,14 @@ def test_a_window_whose_neighbours_all_show_one_motion_is_sure_of_it(analyzer_fa
     an = analyzer_factory([w(0, 39, "walk", 0.3, margin=0.2), sure,
                            w(60, 99, "walk", 0.3, margin=0.2), w(20, 79, "walk", 0.3, margin=0.2)])
     assert spans(an.segments()) == [("walk", 0, 39), ("squat", 40, 69), ("walk", 70, 99)]
+
+
+def test_match_confidence_is_how_far_under_its_threshold_a_match_lies():
+    from eigenmotion.core.footage.capture import Segment, match_confidence
+
+    assert match_confidence(0.25, 1.0) == pytest.approx(0.75)
+    assert match_confidence(1.5, 1.0) == 0.0 and match_confidence(0.2, float("inf")) == 0.0
+    assert match_confidence(float("inf"), 1.0) == 0.0 and match_confidence(0.2, 0.0) == 0.0
+    walk = Segment("walk", 0, 9, 0.4, 0.8, True, (0.0, 0.0), ())
+    assert walk.confidence == pytest.approx(0.5)
+    assert Segment("still", 0, 9, 0.0, 0.8, True, None, ()).confidence == 0.0

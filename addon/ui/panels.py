@@ -2,6 +2,7 @@
 
 import bpy
 
+from ...core.footage.capture import match_confidence
 from . import preferences
 
 
@@ -118,9 +119,13 @@ class EIGENMOTION_UL_segments(bpy.types.UIList):
             row.prop(item, "override", text="")
         else:
             row.label(text=item.motion, icon="CHECKMARK" if item.accepted else "QUESTION")
-        # Distance against the threshold it was judged by (each motion has its own).
-        row.label(text=f"{item.distance:.2f} / {item.threshold:.2f}" if item.threshold > 0
-                  else f"{item.distance:.2f}")
+        # Distance against the threshold it was judged by (each motion has its own), and
+        # how sure that makes the match.
+        if item.threshold > 0:
+            sure = match_confidence(item.distance, item.threshold) if item.accepted else 0.0
+            row.label(text=f"{item.distance:.2f} / {item.threshold:.2f}  {sure:.0%}")
+        else:
+            row.label(text=f"{item.distance:.2f}")
         row.prop(item, "use_override", text="", icon="GREASEPENCIL")
 
 

@@ -29,7 +29,15 @@ from .previews import thumbnail
 from .track import TrackRecorder
 from .windows import WindowCutter, WindowPlan
 
-__all__ = ["Segment", "WindowMatch", "CaptureAnalyzer", "segments_to_json"]
+__all__ = ["Segment", "WindowMatch", "CaptureAnalyzer", "segments_to_json", "match_confidence"]
+
+
+def match_confidence(distance, threshold):
+    """How sure a match is, 0–1: how far under its threshold the distance lies (1 − d / t);
+    0 at or over it, and 0 where no threshold (or no finite distance) is known."""
+    if not (threshold > 0 and np.isfinite(threshold) and np.isfinite(distance)):
+        return 0.0
+    return float(min(1.0, max(0.0, 1.0 - distance / threshold)))
 
 
 @dataclass(frozen=True)
@@ -64,6 +72,12 @@ class Segment:
     candidates: tuple
     entry_id: int = -1
     thumbnail: np.ndarray | None = None
+
+    @property
+    def confidence(self):
+        """:func:`match_confidence` of the segment's match (0 for still and unknown)."""
+        return 0.0 if self.motion in (STILL, UNKNOWN) else match_confidence(self.distance,
+                                                                            self.threshold)
 
     @classmethod
     def from_json(cls, doc):
