@@ -263,7 +263,9 @@ def _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale):
         feet = [mapped[b] for b in ("Foot.L", "Foot.R", "Toes.L", "Toes.R") if b in mapped]
         lowest = joints[:, feet, 2].min(axis=1)
         rest_lowest = target.heads[feet, 2].min()
-    return rest_lowest + avatar_soles * scale - lowest
+    # The floor is solid: where the avatar's own grounding (on its body, in a fall) leaves a
+    # sole a little under it, the target's sole stays on it.
+    return rest_lowest + np.maximum(avatar_soles, 0.0) * scale - lowest
 
 
 def target_joints(target, rot, hips_offset, hips):
