@@ -489,3 +489,25 @@ def test_a_mixamo_named_rig_built_here_is_keyed_and_walks(blend):
                     for s in ("Left", "Right"))
     assert abs(np.median(feet) - rest_foot) < 0.02 and min(feet) > rest_foot - 0.02
     assert np.linalg.norm(hips[-1] - hips[0]) > 1.0
+
+
+def test_rekeying_after_the_footage_moved_matches_the_camera_without_its_background(blend, tmp_path):
+    """The capture document names a video that is gone: the camera is still fitted and made
+    the scene camera, with no Movie Clip behind it, and nothing fails."""
+    from eigenmotion.addon.services.capture_keying import key_segments
+    from eigenmotion.core.footage.capture import Segment
+    from eigenmotion.core.footage.track import TrackRecorder
+
+    bpy = blend
+    arm, _ = import_rig(bpy, RIGS["quaternius"][0])
+    rec = TrackRecorder()
+    for i in range(40):            # a 1.75 m-ish figure walking across at one distance
+        mask = np.zeros((120, 160), np.uint8)
+        mask[30:100, 20 + 2 * i:34 + 2 * i] = 255
+        rec.push(i, mask)
+    doc = {"video": str(tmp_path / "gone.mp4"), "fps": 25.0, "frame_count": 40,
+           "size": [320, 240], "track": rec.track().to_json()}
+    report = key_segments(arm, [Segment("walk", 0, 39, 0.3, 1.0, True, (90.0, 0.0), ())], doc)
+    camera = bpy.context.scene.camera
+    assert report["camera"] is not None and camera.name == "EM_footage"
+    assert len(camera.data.background_images) == 0 and "EM_footage" not in bpy.data.movieclips

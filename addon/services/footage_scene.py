@@ -30,8 +30,12 @@ def set_frame_rate(scene, fps):
 
 
 def _movie_clip(video, first):
-    """The footage as a Movie Clip starting on scene frame ``first`` (reloaded if it changed)."""
+    """The footage as a Movie Clip starting on scene frame ``first`` (reloaded if it changed),
+    or None when the footage is no longer where the capture read it (re-keying a moved
+    file): the camera is matched all the same, without its background."""
     path = pathlib.Path(video)
+    if not path.exists():
+        return None
     file = sequence_files(path)[0] if path.is_dir() else path
     clip = bpy.data.movieclips.get(FOOTAGE_NAME)
     if clip is not None and pathlib.Path(bpy.path.abspath(clip.filepath)) != file.resolve():
@@ -87,13 +91,14 @@ def show_footage(scene, video, size, first, camera, location):
     obj.location = tuple(float(v) for v in location)
     obj.rotation_mode = "XYZ"
     obj.rotation_euler = (math.radians(90.0 - camera.pitch_deg), 0.0, 0.0)
-    data.show_background_images = True
-    background = data.background_images[0] if len(data.background_images) else \
-        data.background_images.new()
-    background.source = "MOVIE_CLIP"
-    background.clip = clip
-    background.use_camera_clip = False
-    background.alpha = 1.0
+    if clip is not None:
+        data.show_background_images = True
+        background = data.background_images[0] if len(data.background_images) else \
+            data.background_images.new()
+        background.source = "MOVIE_CLIP"
+        background.clip = clip
+        background.use_camera_clip = False
+        background.alpha = 1.0
     scene.camera = obj
     scene.render.resolution_x, scene.render.resolution_y = int(size[0]), int(size[1])
     scene.render.resolution_percentage = 100
