@@ -7,7 +7,8 @@ BVH retargeting, keying onto a rig, time warping — uses these helpers.
 import numpy as np
 
 __all__ = ["axis_rotation", "rotation_about", "yaw_rotation", "matrix_to_quaternion", "quaternion_to_matrix",
-           "continuous_sign", "local_quaternions", "unit", "rotation_between", "rotation_power"]
+           "continuous_sign", "local_quaternions", "unit", "rotation_between", "rotation_power",
+           "orthonormal"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -132,6 +133,13 @@ def rotation_between(a, b):
                                                      [[1.0, 0, 0]], [[0, 1.0, 0]])))
         out[opposite] = 2 * axis[:, :, None] * axis[:, None, :] - np.eye(3)
     return out
+
+
+def orthonormal(m):
+    """The nearest rotations (..., 3, 3) to matrices ``m`` (..., 3, 3): any scale or shear
+    in a bone's or an object's matrix dropped (polar decomposition, by SVD)."""
+    u, _, vt = np.linalg.svd(np.asarray(m, dtype=np.float64))
+    return u @ vt
 
 
 def rotation_power(m, weight):

@@ -17,6 +17,7 @@ import bpy
 import numpy as np
 
 from ...core.errors import InputError
+from ...core.rotations import orthonormal
 from ...core.transfer.avatar_to_character import TARGET_MAPS, detect_target_map
 from ...core.transfer.bvh_write import bvh_text
 
@@ -45,8 +46,7 @@ def _frames(arm, bones, start, end):
     m3 = world[:3, :3]
     scale = float(np.cbrt(abs(np.linalg.det(m3)))) or 1.0
     r = m3 / scale
-    rest = np.array([np.array(b.matrix_local)[:3, :3] for b in bones])
-    rest = np.stack([u @ vt for u, _, vt in (np.linalg.svd(m) for m in rest)])
+    rest = orthonormal([np.array(b.matrix_local)[:3, :3] for b in bones])
     scene = bpy.context.scene
     current = scene.frame_current
     turns, roots = [], []
@@ -54,7 +54,7 @@ def _frames(arm, bones, start, end):
         for f in range(start, end + 1):
             scene.frame_set(f)
             pose = np.array([np.array(arm.pose.bones[b.name].matrix) for b in bones])
-            posed = np.stack([u @ vt for u, _, vt in (np.linalg.svd(m[:3, :3]) for m in pose)])
+            posed = orthonormal(pose[:, :3, :3])
             turns.append(np.einsum("ij,njk,nlk,ml->nim", r, posed, rest, r))
             roots.append(world[:3, :3] @ pose[0, :3, 3] + world[:3, 3])
     finally:

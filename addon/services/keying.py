@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 
 from ...core.errors import InputError
-from ...core.rotations import local_quaternions
+from ...core.rotations import local_quaternions, orthonormal
 from ...core.transfer.avatar_to_character import TARGET_MAPS, TargetSkeleton, detect_target_map, transfer
 from . import rigify_controls
 from .action_api import assign_action, new_fcurve_maker, set_keys
@@ -89,12 +89,7 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
         key = "custom"
     skeleton, q, scale = target_skeleton(arm, mapping)
     rot_w, hips_w = transfer(deltas, root, skeleton, mapping, facing=facing, floor=floor)
-    rest = []
-    for b in arm.data.bones:
-        r = np.array(b.matrix_local)[:3, :3]
-        u, _, vt = np.linalg.svd(r)
-        rest.append(u @ vt)  # drop any scale in the rest matrix
-    rest = np.array(rest)
+    rest = orthonormal([np.array(b.matrix_local)[:3, :3] for b in arm.data.bones])
     rot_a = np.einsum("ij,tbjk,kl->tbil", q.T, rot_w, q)   # world → armature axes
     offset_a = hips_w @ q / scale          # world offset → armature axes and units
     old = bpy.data.actions.get(action_name)
@@ -168,16 +163,3 @@ def floor_level(arm):
     if lowest:
         return min(lowest)
     return float(target_skeleton(arm)[0].heads[:, 2].min())
-
-
-def facing_for_camera(arm, camera, azimuth_deg):
-    """World front angle that puts ``camera`` at ``azimuth_deg`` around the character.
-
-    Azimuth 0 is in front of the character, positive towards its left, as the
-    ring cameras are placed around the avatar.
-    """
-    skeleton, _, _ = target_skeleton(arm)
-    centre = skeleton.heads.mean(axis=0)
-    to_cam = np.array(camera.matrix_world.translation) - centre
-    # The camera's bearing is the front's bearing plus the azimuth.
-    return float(np.arctan2(to_cam[1], to_cam[0]) - np.radians(azimuth_deg))

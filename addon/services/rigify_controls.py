@@ -17,7 +17,7 @@ import bpy
 import mathutils
 import numpy as np
 
-from ...core.rotations import continuous_sign
+from ...core.rotations import continuous_sign, orthonormal
 
 __all__ = ["CONTROLS", "is_rigify", "control_channels"]
 
@@ -44,11 +44,6 @@ def is_rigify(arm):
     bones = arm.pose.bones
     return all(n in bones for n in ("torso", "upper_arm_fk.L", "thigh_fk.L")) and all(
         n in bones and "IK_FK" in bones[n].keys() for n in FK_SWITCHES)
-
-
-def _orthonormal(m):
-    u, _, vt = np.linalg.svd(m)
-    return u @ vt
 
 
 def control_channels(arm, rot_a, offset_a, names, rest):
@@ -102,6 +97,6 @@ def _pose_control(arm, name, turn, offset):
     bone, pb = arm.data.bones[name], arm.pose.bones[name]
     rest = np.array(bone.matrix_local)
     m = np.eye(4)
-    m[:3, :3] = turn @ _orthonormal(rest[:3, :3])
+    m[:3, :3] = turn @ orthonormal(rest[:3, :3])
     m[:3, 3] = rest[:3, 3] + offset if name == ROOT_CONTROL else np.array(pb.head)
     pb.matrix = mathutils.Matrix(m.tolist())
