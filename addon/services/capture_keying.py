@@ -53,23 +53,26 @@ def key_segments(arm, segments, doc, first_frame=0, mapping_name=None, nla=False
     scene = bpy.context.scene
     footage_scene.set_frame_rate(scene, doc["fps"])
     frame_start = SCENE_FIRST + first_frame
+    target = keying.target_skeleton(arm, mapping)
+    skeleton = target[0]
     floor, facing, root = None, None, perf.root.copy()
     if followed.camera is not None:
         floor = perf.root[:, :2] - perf.root[0, :2]
         facing = perf.facing
-        hips = keying.target_skeleton(arm)[0]
-        hips_xy = hips.heads[hips.names.index(mapping["Hips"]), :2]
-        location = (*(hips_xy - perf.root[0, :2]), keying.floor_level(arm) + followed.camera.height)
+        hips_xy = skeleton.heads[skeleton.names.index(mapping["Hips"]), :2]
+        # The camera stands on the floor the soles are put on.
+        location = (*(hips_xy - perf.root[0, :2]), skeleton.floor_height + followed.camera.height)
         footage_scene.show_footage(scene, doc["video"], doc["size"], SCENE_FIRST,
                                    followed.camera, location)
     else:
         root[:, :2] -= root[0, :2]
     if nla:
-        _to_nla(arm, perf, root, floor, facing, mapping, frame_start, first_frame, blend_frames)
+        _to_nla(arm, perf, root, floor, facing, mapping, frame_start, first_frame, blend_frames,
+                target)
         name = f"{len(perf.keyed)} NLA strips"
     else:
         name = keying.key_motion_on(arm, perf.deltas, root, mapping, frame_start=frame_start,
-                                    facing=facing, floor=floor)[0].name
+                                    facing=facing, floor=floor, target=target)[0].name
     scene.frame_start, scene.frame_end = frame_start, frame_start + perf.deltas.shape[0] - 1
     camera = followed.camera
     return {"action": name, "bone_map": mapping_name, "keyed": perf.keyed,
@@ -89,7 +92,7 @@ def camera_summary(report):
             f"{cam['lens_mm']:.1f} mm")
 
 
-def _to_nla(arm, perf, root, floor, facing, mapping, frame_start, first_frame, blend):
+def _to_nla(arm, perf, root, floor, facing, mapping, frame_start, first_frame, blend, target):
     """One NLA strip per keyed segment, replacing any earlier capture result."""
     ad = arm.animation_data_create()
     for track in [t for t in ad.nla_tracks if t.name.startswith(keying.CAPTURE_ACTION)]:
@@ -103,7 +106,7 @@ def _to_nla(arm, perf, root, floor, facing, mapping, frame_start, first_frame, b
         action, _ = keying.key_motion_on(
             arm, perf.deltas[part], root[part], mapping, action_name=name,
             frame_start=frame_start + s0, facing=None if facing is None else facing[part],
-            floor=None if floor is None else floor[part])
+            floor=None if floor is None else floor[part], target=target)
         ad.action = None
         track = ad.nla_tracks.new()
         track.name = name

@@ -71,12 +71,14 @@ def target_skeleton(arm, mapping=None):
 
 
 def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, frame_start=1,
-                  facing=None, floor=None):
+                  facing=None, floor=None, target=None):
     """Retarget an avatar motion onto ``arm`` and key it as ``action_name`` (replaced if present).
 
     ``facing`` (radians, world, one or per frame) turns the character and
     ``floor`` (T, 2) is the hips' world floor offset from rest per frame, see
-    :func:`..core.transfer.avatar_to_character.transfer`.
+    :func:`..core.transfer.avatar_to_character.transfer`. ``target`` is
+    :func:`target_skeleton` of ``arm`` with this mapping, when the caller has it
+    (its soles are read from the skin, once).
 
     Returns
     -------
@@ -87,7 +89,7 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
         mapping = TARGET_MAPS[key]
     else:
         key = "custom"
-    skeleton, q, scale = target_skeleton(arm, mapping)
+    skeleton, q, scale = target or target_skeleton(arm, mapping)
     rot_w, hips_w = transfer(deltas, root, skeleton, mapping, facing=facing, floor=floor)
     rest = orthonormal([np.array(b.matrix_local)[:3, :3] for b in arm.data.bones])
     rot_a = np.einsum("ij,tbjk,kl->tbil", q.T, rot_w, q)   # world → armature axes
@@ -149,17 +151,3 @@ def check_uniform_scale(arm):
     if scale.max() - scale.min() > 1e-4 * scale.max():
         raise InputError(f"armature {arm.name!r} is scaled unevenly ({', '.join(f'{v:g}' for v in scale)}): "
                          "apply its scale (Object › Apply › Scale) or make it uniform first")
-
-
-def floor_level(arm):
-    """World height of the character's floor: the lowest rest vertex of the meshes the
-    armature deforms (its soles, whatever its feet are like), else its lowest joint."""
-    lowest = []
-    for obj in _deformed_meshes(arm):
-        co = np.empty(len(obj.data.vertices) * 3)
-        obj.data.vertices.foreach_get("co", co)
-        world = np.array(obj.matrix_world)
-        lowest.append(float((co.reshape(-1, 3) @ world[:3, :3].T + world[:3, 3])[:, 2].min()))
-    if lowest:
-        return min(lowest)
-    return float(target_skeleton(arm)[0].heads[:, 2].min())

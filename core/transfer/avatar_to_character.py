@@ -111,6 +111,14 @@ class TargetSkeleton:
     heads: np.ndarray
     soles: tuple = ()   # (bone index, rest points (k, 3)): the lowest skin of each foot bone
 
+    @property
+    def floor_height(self):
+        """World height of the floor the character stands on at rest: its lowest sole
+        point, else (no skin data) its lowest joint."""
+        if self.soles:
+            return min(float(points[:, 2].min()) for _, points in self.soles)
+        return float(self.heads[:, 2].min())
+
 
 def detect_target_map(bone_names):
     """Name of the preset that maps the most avatar bones onto ``bone_names``.
@@ -258,7 +266,7 @@ def _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale):
     posed = [p for p in (soles_of(target, mapped)(s, rot, joints) for s in "LR") if p is not None]
     if posed:
         lowest = np.concatenate(posed, axis=1)[..., 2].min(axis=1)
-        rest_lowest = min(float(points[:, 2].min()) for _, points in target.soles)
+        rest_lowest = target.floor_height
     else:
         feet = [mapped[b] for b in ("Foot.L", "Foot.R", "Toes.L", "Toes.R") if b in mapped]
         lowest = joints[:, feet, 2].min(axis=1)
