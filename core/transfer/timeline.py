@@ -181,6 +181,8 @@ class _Bake:
 
         self.fps, self.camera_xy = fps, camera_xy
         self.path = None if path is None else np.asarray(path, dtype=np.float64)
+        # The heading along the whole path, read once (each gait segment takes its share).
+        self.travel = None if path is None else observed.heading(self.path, fps)
         self.spread = spread
         self.deltas = np.full((n, len(rig.BONES), 3, 3), np.nan)
         self.root = np.full((n, 3), np.nan)
@@ -273,7 +275,7 @@ class _Bake:
         n = b - a + 1
         if self.path is None:
             return np.full(n, self.heading)
-        angle, speed = (x[a:b + 1] for x in observed.heading(self.path, self.fps))
+        angle, speed = (x[a:b + 1] for x in self.travel)
         moving = speed >= MIN_TRAVEL_SPEED
         if not moving.any():
             return np.full(n, self.heading)
