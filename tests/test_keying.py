@@ -1,6 +1,11 @@
 """Keying avatar motions onto other rigs: the user's character (../shared/data/avatars)."""
 
+import atexit
 import pathlib
+import shutil
+import subprocess
+import sys
+import tempfile
 
 import numpy as np
 import pytest
@@ -14,15 +19,45 @@ RIGS = {"quaternius": ("quaternius/modular_men_Casual.glb", "unity_quaternius"),
         "cesium_man": ("CesiumMan.glb", "cesium_man")}
 
 
-def import_rig(bpy, rel):
+RIG_SCRIPT = """
+import sys, bpy
+bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+bpy.ops.import_scene.gltf(filepath=sys.argv[-2])
+bpy.ops.wm.save_as_mainfile(filepath=sys.argv[-1])
+"""
+_RIG_BLENDS = {}
+
+
+def rig_blend(rel):
+    """The test avatar ``rel`` as a .blend, imported from its glTF once per session in a process
+    of its own: Blender 4.2's glTF importer segfaults now and then (in ``create_bones``) when it
+    runs late in a long test process, and a user's character comes from a .blend anyway."""
     path = AVATARS / rel
     if not path.is_file():
         pytest.skip(f"test avatar not found at {path}")
-    bpy.ops.import_scene.gltf(filepath=str(path))
-    arm = next(o for o in bpy.data.objects if o.type == "ARMATURE")
+    if rel not in _RIG_BLENDS:
+        folder = tempfile.mkdtemp(prefix="em-rig-")
+        atexit.register(shutil.rmtree, folder, True)
+        out = pathlib.Path(folder) / (path.stem + ".blend")
+        subprocess.run([sys.executable, "-c", RIG_SCRIPT, str(path), str(out)], check=True,
+                       capture_output=True, timeout=300)
+        _RIG_BLENDS[rel] = out
+    return _RIG_BLENDS[rel]
+
+
+def import_rig(bpy, rel):
+    """Append the avatar's objects to the open scene; the armature is made active and selected."""
+    with bpy.data.libraries.load(str(rig_blend(rel)), link=False) as (src, dst):
+        dst.objects = list(src.objects)
+    for obj in dst.objects:
+        bpy.context.scene.collection.objects.link(obj)
+    arm = next(o for o in dst.objects if o.type == "ARMATURE")
     if arm.animation_data:
         arm.animation_data.action = None
-    meshes = [o for o in bpy.data.objects if o.type == "MESH" and o.find_armature() == arm]
+    bpy.context.view_layer.objects.active = arm
+    arm.select_set(True)
+    bpy.context.view_layer.update()
+    meshes = [o for o in dst.objects if o.type == "MESH" and o.find_armature() == arm]
     return arm, meshes
 
 
