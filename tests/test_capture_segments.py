@@ -114,6 +114,11 @@ def test_streaming_feed_checks(analyzer_factory, synthetic_db_inputs):
     an.feed(0, np.zeros((10, 10), np.uint8))
     with pytest.raises(InputError, match="frames must be consecutive: got 5 after 0"):
         an.feed(5, np.zeros((10, 10), np.uint8))
+    # One frame is too short to say anything of, nobody included (issue 17).
+    with pytest.raises(InputError, match="the footage is too short: 1 frame, need at least"):
+        an.segments()
+    for i in range(1, an.lengths[0] + 1):
+        an.feed(i, np.zeros((10, 10), np.uint8))
     with pytest.raises(InputError, match="nobody in view"):
         an.segments()
     with pytest.raises(InputError, match="fps must be positive"):

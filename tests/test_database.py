@@ -159,7 +159,7 @@ def test_bad_files_give_one_clear_error(saved, tmp_path):
     empty_db = tmp_path / "noentries.sqlite"
     empty_db.write_bytes(data)
     write_other(empty_db, "DELETE FROM entries; DELETE FROM points;")
-    cases["noentries.sqlite"] = "0 entries but 0 indexed points"
+    cases["noentries.sqlite"] = r"damaged motion database \(no entries\)"
 
     for name, message in cases.items():
         path = tmp_path / name

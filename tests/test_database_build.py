@@ -2,6 +2,9 @@
 
 import os
 import pathlib
+import shutil
+import sqlite3
+import time
 
 import numpy as np
 import pytest
@@ -10,6 +13,8 @@ from eigenmotion import cli
 from eigenmotion.core import CancelledError, InputError, MotionDatabase, view_threshold, view_thresholds
 from eigenmotion.core.render.camera import PinholeCamera, ring_poses
 from eigenmotion.core.render.raster import ClosedMeshRasteriser, rasterise_views
+
+SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data"
 
 ASSET = pathlib.Path(__file__).resolve().parents[1] / "assets" / "eigenmotion_avatar.blend"
 
@@ -214,7 +219,7 @@ def test_builds_a_non_human_rig(blend, tmp_path):
 
 
 @pytest.mark.parametrize("case, message", [
-    ("not_armature", "'Cube' is not an armature object in this file"),
+    ("not_armature", "'Cube' is not an armature object in this file; it has no armature"),
     ("no_mesh", "armature 'Tail' deforms no mesh"),
     ("still", "action 'TailWag' does not move: no camera sees any motion"),
     ("unwritable", "folder '/nonexistent/folder' does not exist"),
@@ -300,3 +305,67 @@ def test_build_threshold_bad_values(blend, tmp_path, capsys, arg, message):
                                          "got 'abc'"):
         build(BuildOptions(output=str(tmp_path / "t.sqlite"), actions=("walk",), threshold="abc"))
     assert not (tmp_path / "t.sqlite").exists()
+
+
+def test_build_out_never_replaces_what_it_should_not(blend, saved_synthetic_db, tmp_path, capsys):
+    """Issue 17: ``build --out`` is refused, before any filming, onto a database that holds
+    footage takes (unless --force), a read-only one, a file of another kind and the opened
+    .blend; a plain database is replaced."""
+    _custom_rig(blend)
+    quick = ["--avatar", "Tail", "--actions", "TailWag", "--azimuths", "6", "--elevations", "0",
+             "--quiet"]
+
+    def refused(out, *extra):
+        before = out.read_bytes()
+        t0 = time.perf_counter()
+        assert cli.main(["build", "--out", str(out), *quick, *extra]) == 2
+        assert time.perf_counter() - t0 < 1.0    # refused before filming
+        assert out.read_bytes() == before
+        return capsys.readouterr().err.strip().removeprefix("eigenmotion: error: ")
+
+    taught = tmp_path / "taught.sqlite"
+    shutil.copy(saved_synthetic_db, taught)
+    conn = sqlite3.connect(taught)
+    with conn:
+        conn.execute("UPDATE entries SET origin = 'footage', take = id % 2 WHERE id < 6")
+    conn.close()
+    assert refused(taught) == (
+        f"{taught} holds 2 footage takes: a build replaces the whole database and would lose "
+        f"them; give --force (the panel: Replace Footage Takes) to replace it, or build to "
+        f"another file")
+    taught.chmod(0o444)
+    try:
+        assert refused(taught, "--force") == \
+            f"the database {str(taught)!r} is read-only; not replaced"
+    finally:
+        taught.chmod(0o644)
+    notes = tmp_path / "notes.sqlite"
+    notes.write_text("not a database\n")
+    assert refused(notes) == (f"the database {str(notes)!r} exists and is not an Eigenmotion "
+                              f"motion database; not replaced (remove it or choose another name)")
+    scene = tmp_path / "scene.blend"
+    blend.ops.wm.save_as_mainfile(filepath=str(scene))
+    assert refused(scene) == (f"the database {str(scene)!r} is the opened .blend file this "
+                              f"command reads; write it to another file")
+    assert cli.main(["build", "--out", str(taught), *quick, "--force"]) == 0
+    with MotionDatabase.load(taught) as db:
+        assert db.motions == ["TailWag"]
+    plain = tmp_path / "plain.sqlite"
+    shutil.copy(saved_synthetic_db, plain)
+    assert cli.main(["build", "--out", str(plain), *quick]) == 0
+
+
+def test_a_truncated_bvh_is_named_without_blenders_traceback(blend, tmp_path, capsys):
+    take = SHARED / "mocap" / "lafan1" / "fallAndGetUp1_subject1.bvh"
+    if not take.is_file():
+        pytest.skip(f"mocap take not found at {take}")
+    cut = tmp_path / "cut.bvh"
+    data = take.read_bytes()
+    cut.write_bytes(data[: len(data) // 2])
+    assert cli.main(["build", "--out", str(tmp_path / "x.sqlite"), "--no-library", "--bvh",
+                     str(cut), "--azimuths", "2", "--quiet"]) == 2
+    out = capsys.readouterr()
+    assert "Traceback" not in out.out + out.err
+    message = out.err.strip()
+    assert message.startswith(f"eigenmotion: error: {cut}: line ") and message.endswith(
+        "values, the hierarchy has 69 channels (truncated or damaged)"), message

@@ -184,8 +184,10 @@ def test_capture_keys_the_recognised_motion(blend, capture_db, render_footage, t
         keyed[motion] = keyed.get(motion, 0) + b - a + 1
     assert max(keyed, key=keyed.get) == "pick_up", keyed  # the clip is keyed as pick_up
     assert report["bone_map"] == "unity_quaternius"
-    with pytest.raises(InputError, match="is not an armature object"):
+    with pytest.raises(InputError) as info:
         capture_onto(str(video), str(db), "NoSuchRig")
+    assert str(info.value) == (f"'NoSuchRig' is not an armature object in this file; its "
+                               f"armatures are {arm.name!r}")
 
 
 def test_capture_operator_stores_segments_and_rekeys_overrides(blend, capture_db, render_footage,
@@ -377,6 +379,11 @@ def test_bvh_export_bad_input(blend, tmp_path):
         export_bvh(arm, tmp_path / "missing" / "a.bvh")
     with pytest.raises(InputError, match="is not an armature object"):
         export_bvh("Nope", tmp_path / "a.bvh")
+    notes = tmp_path / "notes.txt"
+    notes.write_text("keep me")
+    with pytest.raises(InputError, match="exists and is not a BVH file; not replaced"):
+        export_bvh(arm, notes)
+    assert notes.read_text() == "keep me"
     out = export_bvh(arm, tmp_path / "walk.bvh", 1, 37)
     assert "Frames: 37" in out.read_text()
 

@@ -9,17 +9,15 @@ character's hips and all under them (a BVH file has one root, and only it
 travels).
 """
 
-import os
-import pathlib
-import tempfile
-
 import bpy
 import numpy as np
 
 from ...core.errors import InputError
 from ...core.rotations import orthonormal
+from ...core.safe_write import BVH_FILE, check_output, write_text
 from ...core.transfer.avatar_to_character import TARGET_MAPS, detect_target_map
 from ...core.transfer.bvh_write import bvh_text
+from .keying import armature_named
 
 
 def _hips_tree(arm):
@@ -69,15 +67,12 @@ def export_bvh(armature, path, frame_start=None, frame_end=None, y_up=True):
     axes (still in world metres). Raises :class:`InputError` for a missing
     armature, an unanimated one, or an unwritable path.
     """
-    arm = bpy.data.objects.get(armature) if isinstance(armature, str) else armature
-    if arm is None or arm.type != "ARMATURE":
-        raise InputError(f"{armature!r} is not an armature object in this file")
+    arm = armature_named(armature)
     ad = arm.animation_data
     if ad is None or (ad.action is None and not len(ad.nla_tracks)):
         raise InputError(f"armature {arm.name!r} has no animation to export")
-    path = pathlib.Path(bpy.path.abspath(str(path)))
-    if not path.parent.is_dir():
-        raise InputError(f"cannot write {str(path)!r}: folder {str(path.parent)!r} does not exist")
+    path = check_output(bpy.path.abspath(str(path)), "the BVH file", BVH_FILE,
+                        [("opened .blend file", bpy.data.filepath)])
     scene = bpy.context.scene
     start = scene.frame_start if frame_start is None else frame_start
     end = scene.frame_end if frame_end is None else frame_end
@@ -92,12 +87,5 @@ def export_bvh(armature, path, frame_start=None, frame_end=None, y_up=True):
                      for b in bones],
                     heads, turns, roots, scene.render.fps / scene.render.fps_base, ends=tails,
                     y_up=y_up)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text(path, text)
     return path

@@ -15,6 +15,7 @@ import bpy
 import numpy as np
 
 from ...core.errors import InputError
+from ...core.transfer.bvh_check import check_bvh_file
 from ...core.transfer.bvh_to_avatar import BONE_MAPS, detect_bone_map, required_joints, retarget_positions
 
 _SPEC = re.compile(r"^(?:(?P<motion>[A-Za-z0-9_\-]+)=)?(?P<path>.+?)(?::(?P<a>\d+)-(?P<b>\d+))?$")
@@ -54,12 +55,22 @@ def parse_spec(spec):
     return m["motion"], files, span
 
 
-def _frame_time(path):
-    with open(path, errors="replace") as fh:
-        for line in fh:
-            if line.strip().lower().startswith("frame time"):
-                return float(line.split(":")[1])
-    raise InputError(f"{path}: not a BVH file (no 'Frame Time' line)")
+def _import(path):
+    """Blender's importer on a checked file; what a failure left behind is removed."""
+    before, actions_before = set(bpy.data.objects), set(bpy.data.actions)
+    try:
+        bpy.ops.import_anim.bvh(filepath=str(path), global_scale=1.0, use_fps_scale=False,
+                                update_scene_fps=False, update_scene_duration=False)
+    except (RuntimeError, ValueError, IndexError, KeyError) as exc:
+        # Blender's message embeds the importer's traceback: its last line says what.
+        lines = [ln.strip() for ln in str(exc).splitlines()
+                 if ln.strip() and not ln.strip().startswith("Location:")]
+        for obj in set(bpy.data.objects) - before:
+            bpy.data.objects.remove(obj)
+        for action in set(bpy.data.actions) - actions_before:
+            bpy.data.actions.remove(action)
+        raise InputError(f"{path}: not a readable BVH file "
+                         f"({lines[-1] if lines else type(exc).__name__})") from None
 
 
 def read_joint_positions(path, span=None):
@@ -70,14 +81,9 @@ def read_joint_positions(path, span=None):
     (bone map name, dict of joint → (T, 3) positions, fps)
     """
     path = pathlib.Path(path)
-    fps = 1.0 / _frame_time(path)
-    before = set(bpy.data.objects)
-    actions_before = set(bpy.data.actions)
-    try:
-        bpy.ops.import_anim.bvh(filepath=str(path), global_scale=1.0, use_fps_scale=False,
-                                update_scene_fps=False, update_scene_duration=False)
-    except (RuntimeError, ValueError, IndexError, KeyError) as exc:
-        raise InputError(f"{path}: not a readable BVH file ({exc})") from exc
+    fps = check_bvh_file(path).fps   # a damaged file is named here, not in Blender's parser
+    before, actions_before = set(bpy.data.objects), set(bpy.data.actions)
+    _import(path)
     new = [o for o in bpy.data.objects if o not in before]
     scene = bpy.context.scene
     frame = scene.frame_current

@@ -124,9 +124,7 @@ def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, 
 
     Closing the generator early cancels before anything is keyed.
     """
-    arm = bpy.data.objects.get(armature)
-    if arm is None or arm.type != "ARMATURE":
-        raise InputError(f"{armature!r} is not an armature object in this file")
+    arm = keying.armature_named(armature)
     mapping_name = None
     keying.check_uniform_scale(arm)   # fail before the work
     follow = check_follow_params(follow or FollowParams())

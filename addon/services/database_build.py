@@ -14,7 +14,7 @@ collection excepted: it stays for the user to see and adjust.
 """
 
 import contextlib
-import os
+import dataclasses
 import pathlib
 import time
 from dataclasses import dataclass
@@ -28,8 +28,10 @@ from ...core.jobs import Progress, drive
 from ...core.method.build import BuildOptions, ClipDatabaseBuilder
 from ...core.render.camera import fit_distance, project_many
 from ...core.render.raster import ClosedMeshRasteriser, rasterise_views
+from ...core.writer_lock import iter_writer_lock
 from . import avatar, bvh_import, ring
 from .action_api import assign_action
+from .keying import armature_named
 
 __all__ = ["ASSET_BLEND", "BuildOptions", "BuildReport", "iter_build", "build"]
 
@@ -47,14 +49,12 @@ class BuildReport:
     silhouettes: int
 
 
-def _check_output(path):
-    path = pathlib.Path(bpy.path.abspath(str(path)))
-    folder = path.parent
-    if not folder.is_dir():
-        raise InputError(f"cannot write the database to {str(path)!r}: folder {str(folder)!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise InputError(f"cannot write the database to {str(path)!r}: folder is not writable")
-    return path
+def _checked_output(options):
+    """The output file, refused before any filming; relative paths are the open file's."""
+    opened = bpy.data.filepath
+    output = bpy.path.abspath(str(options.output))
+    return dataclasses.replace(options, output=output).checked_output(
+        [("opened .blend file", opened), ("bundled avatar", str(ASSET_BLEND))])
 
 
 @contextlib.contextmanager
@@ -236,9 +236,7 @@ def _film_subject(options, stack):
     """(armature, meshes, library actions): the bundled avatar or the user's, entered on
     ``stack`` so that the scene is restored."""
     if options.avatar:
-        arm = bpy.data.objects.get(options.avatar)
-        if arm is None or arm.type != "ARMATURE":
-            raise InputError(f"{options.avatar!r} is not an armature object in this file")
+        arm = armature_named(options.avatar)
         library = []
     else:
         arm, library = stack.enter_context(_bundled_avatar())
@@ -299,10 +297,13 @@ def iter_build(options):
     the scene is restored.
     """
     t0 = time.perf_counter()
-    output = _check_output(options.output)
     template = options.validated()
+    _checked_output(options)
+    lock = yield from iter_writer_lock(bpy.path.abspath(str(options.output)), options.wait)
     scene = bpy.context.scene
     with contextlib.ExitStack() as stack:
+        stack.callback(lock.release)
+        output = _checked_output(options)  # again, now that no other writer can change it
         stack.enter_context(_kept_scene(scene))
         arm, meshes, library = _film_subject(options, stack)
         temporary = stack.enter_context(_temporary_actions())

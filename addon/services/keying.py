@@ -52,6 +52,16 @@ def sole_points(arm, bone_names):
     return tuple(sorted(out, key=lambda item: item[0]))
 
 
+def armature_named(name):
+    """The armature object called ``name``; the error lists the file's armatures."""
+    obj = bpy.data.objects.get(name) if isinstance(name, str) else name
+    if obj is not None and obj.type == "ARMATURE":
+        return obj
+    names = sorted(o.name for o in bpy.data.objects if o.type == "ARMATURE")
+    has = f"its armatures are {', '.join(map(repr, names))}" if names else "it has no armature"
+    raise InputError(f"{name!r} is not an armature object in this file; {has}")
+
+
 def target_skeleton(arm, mapping=None):
     """(TargetSkeleton, world rotation Q (3, 3), world scale) of an armature's rest pose;
     with a bone ``mapping``, the soles of its mapped feet and toes from the skin."""

@@ -33,7 +33,7 @@ def build_options_from_settings(settings):
         template={"size": b.template_size, "step": b.template_step,
                   "phases": b.template_phases,
                   "filter": None if b.template_filter == "none" else b.template_filter},
-        threshold="views" if b.calibrate_threshold else None)
+        threshold="views" if b.calibrate_threshold else None, force=b.replace_footage)
 
 
 class EIGENMOTION_OT_inspect_database(ReportingOperator, bpy.types.Operator):

@@ -76,6 +76,9 @@ class _TakesOperator(ReportingOperator):
         return status
 
 
+PANEL_WAIT = 5.0   # seconds a synchronous panel button waits for another database writer
+
+
 class EIGENMOTION_OT_remove_footage_take(_TakesOperator, bpy.types.Operator):
     """Remove this footage take's entries from the database (the eigenspace is refit)"""
 
@@ -85,7 +88,9 @@ class EIGENMOTION_OT_remove_footage_take(_TakesOperator, bpy.types.Operator):
     take: IntProperty(name="Take", default=-1, description="Take number to remove")
 
     def work(self, settings):
-        database = remove_takes(preferences.database_path(settings), [self.take])
+        # Synchronous, so it waits only briefly for another writer: the UI must not hang.
+        database = remove_takes(preferences.database_path(settings), [self.take],
+                                wait=PANEL_WAIT)
         return database, f"removed take {self.take}; {len(database)} entries"
 
 

@@ -107,6 +107,7 @@ class EIGENMOTION_PT_build(_EigenmotionPanel, bpy.types.Panel):
         for name in ("template_size", "template_step", "template_phases", "template_filter"):
             col.prop(b, name)
         layout.prop(b, "calibrate_threshold")
+        layout.prop(b, "replace_footage")
 
 
 class EIGENMOTION_UL_segments(bpy.types.UIList):

@@ -113,6 +113,10 @@ class EIGENMOTION_PG_build(bpy.types.PropertyGroup):
         description="Store an acceptance distance per motion, calibrated on the ring (95 % of "
                     "the views between ring cameras accepted); off: every nearest motion is "
                     "accepted")
+    replace_footage: BoolProperty(
+        name="Replace Footage Takes", default=False,
+        description="Build over a database that holds footage takes (they are lost); off: such "
+                    "a database is refused")
     progress: FloatProperty(name="Progress", default=0.0, min=0.0, max=1.0, subtype="FACTOR")
     status: StringProperty(name="Build Status", default="")
 

@@ -216,10 +216,13 @@ class CaptureAnalyzer:
         """Ordered, non-overlapping segments covering the frames fed so far."""
         if self.first is None:
             raise InputError("the footage has zero frames")
+        n = self.last - self.first + 1
+        if n < self.lengths[0]:   # before "nobody": a clip too short has no background either
+            raise InputError(f"the footage is too short: {n} frame{'s' if n != 1 else ''}, "
+                             f"need at least {self.lengths[0]}")
         if not self.saw_person:
             raise InputError("nobody in view: no silhouette was found in any frame")
-        n = self.last - self.first + 1
-        if n < self.lengths[0] or not self.windows:
+        if not self.windows:
             raise InputError(f"the footage is too short: {n} frames, "
                              f"need at least {self.lengths[0]}")
         costs = self._costs.frame_costs(self.windows, self.first, n)

@@ -11,20 +11,21 @@ rebuilt; the file is replaced atomically, or not at all.
 """
 
 import csv
-import os
 import pathlib
-import stat
 import string
 from dataclasses import dataclass
-
-import numpy as np
 
 from ..avatar.motion_library import ACTION_PREFIX, MOTIONS
 from ..errors import DatabaseError, InputError
 from ..jobs import Progress, drive, relay
 from ..method.database import Entry, MotionDatabase
+from ..method.database_file import check_database_file
+from ..method.entry import check_entry_text
+from ..method.template_rows import TemplateRowsWriter
+from ..safe_write import marked_read_only
+from ..writer_lock import DEFAULT_WAIT, iter_writer_lock, target_of, writer_lock
 from .silhouettes import silhouettes
-from .video import open_footage
+from .video import frame_range, open_footage
 from .windows import WindowCutter, WindowPlan
 
 __all__ = ["FootageClip", "footage_templates", "iter_footage_templates", "window_entries",
@@ -68,9 +69,10 @@ def _windows_in_range(plan, start, end, last):
 
 
 def footage_templates(video, database, start=None, end=None, plate=None):
-    """Templates of the capture windows of one labelled clip (see :func:`iter_footage_templates`).
-    """
-    return drive(iter_footage_templates(video, database, start, end, plate))
+    """Templates of the capture windows of one labelled clip (see :func:`iter_footage_templates`),
+    as one float32 array (for clips known to be short)."""
+    rows, spans, fps = drive(iter_footage_templates(video, database, start, end, plate))
+    return rows.to_array(), spans, fps
 
 
 def iter_footage_templates(video, database, start=None, end=None, plate=None):
@@ -92,7 +94,8 @@ def iter_footage_templates(video, database, start=None, end=None, plate=None):
 
     Returns
     -------
-    templates : ndarray of float32, shape (n, n_features)
+    templates : TemplateRows, shape (n, n_features)
+        In memory, or spilled to a temporary file when many (a long take).
     spans : list of (int, int)
         Frame range of each template's window.
     fps : float
@@ -104,10 +107,7 @@ def iter_footage_templates(video, database, start=None, end=None, plate=None):
     """
     info = open_footage(video)
     last = info.frame_count - 1
-    a = 0 if start is None else int(start)
-    b = last if end is None else int(end)
-    if not 0 <= a <= b <= last:
-        raise InputError(f"{video}: frames {a}-{b} are outside the clip (frames 0-{last})")
+    a, b = frame_range(info, start, end, labelled=True)
     plan = WindowPlan.for_footage(database, info.fps)
     if b - a + 1 < plan.template.min_frames:
         raise InputError(f"{video}: frames {a}-{b} are too few for a template")
@@ -117,7 +117,10 @@ def iter_footage_templates(video, database, start=None, end=None, plate=None):
                          f"({plan.lengths[0]} frames)")
     cutter = WindowCutter(plan, spans)
     stop = cutter.last_end
-    templates, kept = [], []
+    templates = TemplateRowsWriter(plan.template.n_features)   # spilled to disk when many
+    kept = []
+    yield Progress(0, stop, f"frames {a}-{b} ({(b - a + 1) / info.fps:.0f} s): up to "
+                            f"{len(spans)} windows, one entry each")
     stream = silhouettes(video, plate=plate)  # the whole clip's plate, as capture makes it
     try:
         for i, mask in stream:
@@ -131,9 +134,9 @@ def iter_footage_templates(video, database, start=None, end=None, plate=None):
                 yield Progress(i, stop, f"frame {i}/{stop}")
     finally:
         stream.close()
-    if not templates:
+    if not kept:
         raise InputError(f"{video}: nobody moves in frames {a}-{b}; nothing to add")
-    return np.stack(templates).astype(np.float32), kept, info.fps
+    return templates.finish(), kept, info.fps
 
 
 def window_entries(motion, spans, fps, view, source, take, action=""):
@@ -145,10 +148,8 @@ def window_entries(motion, spans, fps, view, source, take, action=""):
 
 
 def _check_writable(path):
-    # The mode bits too: os.access says yes to root even for a file marked read-only.
-    path = pathlib.Path(path)
-    marked = not path.stat().st_mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH)
-    if marked or not os.access(path, os.W_OK) or not os.access(path.parent, os.W_OK):
+    target = target_of(path)
+    if marked_read_only(target) or marked_read_only(target.parent):
         raise DatabaseError(f"{path}: the database is read-only; nothing was added or removed")
 
 
@@ -160,55 +161,77 @@ def _check_motion(clip, database):
                          f"action to key for it")
 
 
-def iter_add_footage(database_path, clips, plate=None):
+def _check_clips(clips, db):
+    for clip in clips:
+        check_entry_text("motion", clip.motion)
+        check_entry_text("action", clip.action)
+        _check_motion(clip, db)
+        if not clip.videos:
+            raise InputError(f"clip of {clip.motion!r} names no video")
+        if clip.views and len(clip.views) != len(clip.videos):
+            raise InputError(f"{len(clip.videos)} videos but {len(clip.views)} camera views")
+
+
+def iter_add_footage(database_path, clips, plate=None, wait=DEFAULT_WAIT):
     """Step by step (yields a :class:`~..jobs.Progress` of clips, fractional within a clip);
     returns the saved MotionDatabase.
 
-    Closing the generator early cancels: the file is untouched.
+    The database's writer lock (:mod:`..writer_lock`) is held from before it is read
+    until the new file is in place, so a second writer waits up to ``wait`` seconds
+    and never undoes this one's takes. Closing the generator early cancels: the file
+    is untouched.
     """
     clips = list(clips)
     if not clips:
         raise InputError("no footage clips to add")
-    db = MotionDatabase.load(database_path)
+    check_database_file(pathlib.Path(database_path))
+    _check_writable(database_path)
+    lock = yield from iter_writer_lock(database_path, wait)
     try:
-        _check_writable(database_path)
-        for clip in clips:
-            _check_motion(clip, db)
-            if not clip.videos:
-                raise InputError(f"clip of {clip.motion!r} names no video")
-            if clip.views and len(clip.views) != len(clip.videos):
-                raise InputError(f"{len(clip.videos)} videos but {len(clip.views)} camera views")
-        take = max([e.take for e in db.entries] + [-1]) + 1
-        templates, entries = [], []
-        n = len(clips)
-        for k, clip in enumerate(clips):
-            yield Progress(k, n, f"clip {k + 1}/{n}")
-            views = clip.views or [(0.0, 0.0)] * len(clip.videos)
-            for v, (video, view) in enumerate(zip(clip.videos, views)):
-                part = iter_footage_templates(video, db, clip.start, clip.end, plate)
-                X, spans, fps = yield from relay(part, _within_clip(k, v, len(clip.videos), n))
-                templates.append(X)
-                entries += window_entries(clip.motion, spans, fps, view, video, take,
-                                          clip.action)
-            take += 1
-        yield Progress(n, n, "refitting the eigenspace and the B-tree")
-        new = db.with_entries(np.concatenate(templates), entries, db.template.get_params())
+        db = MotionDatabase.load(database_path)
+        try:
+            _check_clips(clips, db)
+            templates, entries = yield from _clip_templates(clips, db, plate)
+            yield Progress(len(clips), len(clips), "refitting the eigenspace and the B-tree")
+            new = db.with_entries(sum(templates[1:], templates[0]), entries,
+                                  db.template.get_params())
+        finally:
+            db.close()
+        new.save(database_path)
     finally:
-        db.close()
-    new.save(database_path)
+        lock.release()
     new.path = str(database_path)
     return new
+
+
+def _clip_templates(clips, db, plate):
+    """(template arrays, entries) of every video of every clip; a job step."""
+    take = max([e.take for e in db.entries] + [-1]) + 1
+    templates, entries = [], []
+    n = len(clips)
+    for k, clip in enumerate(clips):
+        yield Progress(k, n, f"clip {k + 1}/{n}")
+        views = clip.views or [(0.0, 0.0)] * len(clip.videos)
+        for v, (video, view) in enumerate(zip(clip.videos, views)):
+            part = iter_footage_templates(video, db, clip.start, clip.end, plate)
+            X, spans, fps = yield from relay(part, _within_clip(k, v, len(clip.videos), n))
+            templates.append(X)
+            entries += window_entries(clip.motion, spans, fps, view, video, take, clip.action)
+        take += 1
+    return templates, entries
 
 
 def _within_clip(k, v, n_videos, n_clips):
     """Rescale video ``v``'s progress (of clip ``k``) to clips done of ``n_clips``."""
     def rescale(progress):
+        said = "" if progress.message.startswith("frame ") else f": {progress.message}"
         return Progress(k + (v + progress.fraction) / n_videos, n_clips,
-                        f"clip {k + 1}/{n_clips}")
+                        f"clip {k + 1}/{n_clips}{said}")
     return rescale
 
 
-def add_footage(database_path, clips, plate=None, progress=None, should_cancel=None):
+def add_footage(database_path, clips, plate=None, progress=None, should_cancel=None,
+                wait=DEFAULT_WAIT):
     """Add footage clips to a database file (see :func:`iter_add_footage`).
 
     Returns
@@ -216,7 +239,7 @@ def add_footage(database_path, clips, plate=None, progress=None, should_cancel=N
     MotionDatabase
         The saved database.
     """
-    return drive(iter_add_footage(database_path, clips, plate), progress, should_cancel,
+    return drive(iter_add_footage(database_path, clips, plate, wait), progress, should_cancel,
                  "adding footage cancelled; the database is unchanged")
 
 
@@ -259,19 +282,27 @@ def read_clip_csv(path, frame_base=0, columns=None, motions=None):
         raise InputError(f"unknown CSV field(s) {', '.join(unknown)}; fields are "
                          f"{', '.join(CSV_FIELDS)}")
     layout.update(columns or {})
-    with open(path, newline="") as fh:
-        reader = csv.DictReader(fh)
-        header = set(reader.fieldnames or ())
-        needed = {name for f in ("video", "motion", "start", "end")
-                  for name in _placeholders(layout[f])}
-        missing = needed - header
-        if missing:
-            raise InputError(f"{path}: missing column(s) {', '.join(sorted(missing))}")
+    for name, fmt in layout.items():
+        _placeholders(fmt, name)
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.DictReader(fh)
+            header = set(reader.fieldnames or ())
+            needed = {name for f in ("video", "motion", "start", "end")
+                      for name in _placeholders(layout[f])}
+            missing = needed - header
+            if missing:
+                raise InputError(f"{path}: missing column(s) {', '.join(sorted(missing))}")
 
-        field = _CsvRow(layout, header)
-        clips = [clip for row_no, row in enumerate(reader, start=2)
-                 if (clip := _csv_clip(row, row_no, field, path.parent, frame_base,
-                                       motions)) is not None]
+            field = _CsvRow(layout, header)
+            clips = [clip for row_no, row in enumerate(reader, start=2)
+                     if (clip := _csv_clip(row, row_no, field, path.parent, frame_base,
+                                           motions)) is not None]
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.start} is 0x{exc.object[exc.start]:02x})"
+                         f"; save the CSV as UTF-8") from None
+    except csv.Error as exc:
+        raise InputError(f"{path}: not a readable CSV file ({exc})") from None
     if not clips:
         raise InputError(f"{path}: no rows" + (f" of motion(s) {', '.join(sorted(motions))}"
                                                 if motions is not None else ""))
@@ -311,8 +342,20 @@ def _csv_clip(row, row_no, field, folder, frame_base, motions):
                        field(row, "action"))
 
 
-def _placeholders(fmt):
-    return [name for _, name, _, _ in string.Formatter().parse(fmt) if name]
+def _placeholders(fmt, field=None):
+    """Column names a field's format string reads; a malformed one (``{room``, ``{}``,
+    ``{0}``, ``{a.b}``) is refused, naming the ``field``."""
+    try:
+        names = [name for _, name, _, _ in string.Formatter().parse(fmt) if name is not None]
+    except ValueError as exc:
+        raise InputError(f"--columns: the format of {field!r}, {fmt!r}, is malformed ({exc})"
+                         ) from None
+    bad = [n for n in names if not n or n.isdigit() or not n.replace(" ", "_").replace(
+        "-", "_").isidentifier()]
+    if bad:
+        raise InputError(f"--columns: the format of {field!r}, {fmt!r}, must name columns in "
+                         f"braces, like {{video}}; got {{{bad[0]}}}")
+    return names
 
 
 def list_takes(database):
@@ -331,21 +374,27 @@ def list_takes(database):
     return [takes[k] for k in sorted(takes)]
 
 
-def remove_takes(database_path, takes):
-    """Remove footage takes (by number) from a database file; returns the saved database."""
-    db = MotionDatabase.load(database_path)
-    try:
-        _check_writable(database_path)
-        takes = {int(t) for t in takes}
-        present = {e.take for e in db.entries if e.origin == "footage"}
-        unknown = sorted(takes - present)
-        if unknown:
-            raise InputError(f"no footage takes {unknown} in {database_path} "
-                             f"(it has {sorted(present) or 'none'})")
-        new = db.without_entries([i for i, e in enumerate(db.entries)
-                                  if e.origin == "footage" and e.take in takes])
-    finally:
-        db.close()
-    new.save(database_path)
+def remove_takes(database_path, takes, wait=DEFAULT_WAIT, on_wait=None):
+    """Remove footage takes (by number) from a database file; returns the saved database.
+
+    Holds the file's writer lock throughout (waiting up to ``wait`` seconds for another
+    writer; ``on_wait(message)`` is told), like :func:`iter_add_footage`.
+    """
+    check_database_file(pathlib.Path(database_path))
+    _check_writable(database_path)
+    with writer_lock(database_path, wait, on_wait):
+        db = MotionDatabase.load(database_path)
+        try:
+            takes = {int(t) for t in takes}
+            present = {e.take for e in db.entries if e.origin == "footage"}
+            unknown = sorted(takes - present)
+            if unknown:
+                raise InputError(f"no footage takes {unknown} in {database_path} "
+                                 f"(it has {sorted(present) or 'none'})")
+            new = db.without_entries([i for i, e in enumerate(db.entries)
+                                      if e.origin == "footage" and e.take in takes])
+        finally:
+            db.close()
+        new.save(database_path)
     new.path = str(database_path)
     return new

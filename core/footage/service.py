@@ -1,18 +1,16 @@
 """Video file → capture JSON: the one function behind ``eigenmotion capture``."""
 
 import json
-import os
-import pathlib
-import tempfile
 import time
 
 from ..errors import InputError
 from ..jobs import Progress, drive
 from ..method.database import MotionDatabase
+from ..safe_write import CAPTURE_JSON, check_output, write_text
 from .capture import CaptureAnalyzer, segments_to_json
 from .lens import focal_35mm
 from .silhouettes import silhouettes
-from .video import open_footage
+from .video import frame_range, open_footage
 
 __all__ = ["capture_video", "write_json"]
 
@@ -23,21 +21,24 @@ def iter_capture_video(video, database, start=0, end=None, plate=None, threshold
     frames (frames of the chosen range), returns (doc, segments)."""
     db = database if isinstance(database, MotionDatabase) else MotionDatabase.load(database)
     info = open_footage(video)
+    start, last = frame_range(info, start, end)
     analyzer = CaptureAnalyzer(db, info.fps, threshold=threshold, previews=previews)
-    last = info.frame_count - 1 if end is None else min(int(end), info.frame_count - 1)
     total = max(0, last - start + 1)
-    decoded = 0
+    decoded = start
     for i, mask in silhouettes(video, start, end, plate=plate):
         analyzer.feed(i, mask)
         decoded = i + 1
         if i % 25 == 0:
             yield Progress(i - start, total, f"frame {i - start}/{total}")
-    if decoded == 0:
-        raise InputError(f"{video}: zero frames decoded in the range {start}-{end}")
+    if decoded == start:
+        raise InputError(f"{video}: zero frames decoded in the range {start}-{last}")
     segments = analyzer.segments()
     doc = segments_to_json(video, info.fps, decoded, db.path or "", segments,
                            analyzer.track(), (info.width, info.height))
     doc["focal_35mm"] = focal_35mm(video)
+    if info.frame_count > 0 and decoded - 1 < last:
+        doc["warnings"] = [f"{video}: decoded {decoded - start} of {total} frames "
+                           f"({start}-{last}): the file ends early (truncated or damaged?)"]
     return doc, segments
 
 
@@ -73,17 +74,8 @@ def capture_video(video, database, start=0, end=None, plate=None, threshold=None
     return doc, segments, time.perf_counter() - t0
 
 
-def write_json(doc, path):
-    """Write the capture JSON atomically."""
-    path = pathlib.Path(path)
-    if not path.parent.is_dir():
-        raise InputError(f"cannot write {str(path)!r}: folder {str(path.parent)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(doc, fh, indent=1)
-        os.replace(tmp, path)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+def write_json(doc, path, inputs=()):
+    """Write the capture JSON atomically (:mod:`..safe_write`): never over a file of another
+    kind or one of ``inputs`` ((role, path) pairs), a link's target updated, its mode kept."""
+    target = check_output(path, "the capture JSON", CAPTURE_JSON, inputs)
+    return write_text(target, json.dumps(doc, indent=1))

@@ -15,8 +15,8 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["FootageInfo", "open_footage", "iter_frames", "sample_frames", "read_plate", "to_width",
-           "sequence_files"]
+__all__ = ["FootageInfo", "open_footage", "frame_range", "iter_frames", "sample_frames",
+           "read_plate", "to_width", "sequence_files"]
 
 PREFETCH = 4   # video frames decoded ahead on a thread (see iter_frames)
 # Decoding ahead pays where a frame takes longer to decode than to hand over between
@@ -86,6 +86,34 @@ def open_footage(path, fps=None):
         cap.release()
 
 
+def frame_range(info, start=0, end=None, labelled=False):
+    """The checked 0-based frame range (first, last), ``last`` inclusive, of ``info``'s clip.
+
+    ``end`` None is the clip's last frame. A capture range may run past the clip's end
+    (it stops there); a ``labelled`` range (footage entries) must lie inside it.
+
+    Raises
+    ------
+    InputError
+        A negative start, an inverted range, or a start (or labelled end) past the clip.
+    """
+    first = 0 if start is None else int(start)
+    last_frame = info.frame_count - 1
+    if first < 0:
+        raise InputError(f"{info.path}: frames count from 0, got a first frame of {first}")
+    if end is not None and int(end) < first:
+        raise InputError(f"{info.path}: the frame range {first}-{int(end)} is inverted "
+                         f"(it ends before it starts)")
+    if info.frame_count > 0 and first > last_frame:
+        raise InputError(f"{info.path}: the range starts at frame {first}, after the clip's "
+                         f"last frame {last_frame} (frames 0-{last_frame})")
+    if labelled and end is not None and info.frame_count > 0 and int(end) > last_frame:
+        raise InputError(f"{info.path}: frames {first}-{int(end)} are outside the clip "
+                         f"(frames 0-{last_frame})")
+    last = last_frame if end is None else int(end)
+    return first, (last if info.frame_count <= 0 else min(last, last_frame))
+
+
 def iter_frames(path, start=0, end=None, every=1, prefetch=None):
     """Yield (index, BGR uint8 frame) from a video or image folder, 0-based, ``end`` inclusive.
 
@@ -114,12 +142,19 @@ def iter_frames(path, start=0, end=None, every=1, prefetch=None):
 
 
 def _folder_frames(path, start, end, every):
-    for i, f in enumerate(sequence_files(path)):
+    files = sequence_files(path)
+    first = cv2.imread(str(files[0]), cv2.IMREAD_COLOR)
+    size = None if first is None else first.shape[:2]
+    for i, f in enumerate(files):
         if i < start or (end is not None and i > end) or (i - start) % every:
             continue
         img = cv2.imread(str(f), cv2.IMREAD_COLOR)
         if img is None:
             raise InputError(f"{f}: cannot read this image")
+        if img.shape[:2] != size:
+            raise InputError(f"{f}: the image is {img.shape[1]}x{img.shape[0]}, but the "
+                             f"sequence's first, {files[0].name}, is {size[1]}x{size[0]}: "
+                             f"every frame of a sequence must have one size")
         yield i, img
 
 

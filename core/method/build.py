@@ -14,7 +14,10 @@ import numpy as np
 
 from ..errors import InputError, StillMotionError
 from ..params import IndexParams, RingParams
+from ..safe_write import check_output
+from ..writer_lock import DEFAULT_WAIT
 from .database import Entry, build_database
+from .database_file import MOTION_DATABASE, footage_takes
 from .matcher import view_threshold, view_thresholds
 from .template import MotionTemplate
 
@@ -48,6 +51,8 @@ class BuildOptions:
     n_digits: int = IndexParams.n_digits
     n_sections: int = IndexParams.n_sections
     threshold: object = "views"         # "views": calibrated on the ring, per motion; None; a float
+    force: bool = False                 # replace a database that holds footage takes
+    wait: float = DEFAULT_WAIT          # seconds to wait for another writer of the output
 
     def validated(self):
         """The options' MotionTemplate, after checking what needs no scene.
@@ -65,6 +70,24 @@ class BuildOptions:
             raise InputError(f"threshold must be 'views', None or a positive distance, "
                              f"got {self.threshold!r}")
         return template
+
+    def checked_output(self, inputs=()):
+        """The database file to write, refused before any filming (see
+        :func:`~..safe_write.check_output`; ``inputs`` are (role, path) read by the build).
+
+        Run again under the output's writer lock: a database that holds footage takes
+        (or is too damaged to tell) is replaced only with ``force``.
+        """
+        target = check_output(self.output, "the database", MOTION_DATABASE, inputs)
+        if target.exists() and not self.force:
+            takes = footage_takes(target)
+            if takes != 0:
+                held = "footage takes it cannot read" if takes is None else \
+                    f"{takes} footage take{'s' if takes != 1 else ''}"
+                raise InputError(f"{self.output} holds {held}: a build replaces the whole "
+                                 f"database and would lose them; give --force (the panel: "
+                                 f"Replace Footage Takes) to replace it, or build to another file")
+        return target
 
 
 class ClipDatabaseBuilder:

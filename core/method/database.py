@@ -18,82 +18,45 @@ value is JSON text, an integer, a float or a raw little-endian array.
 
 Saving writes a temporary file beside the target and renames it over the
 target only after the last commit, so a crash or a cancelled build never
-leaves a half-written database. Loading opens the file read-only.
+leaves a half-written database (:mod:`..safe_write`). Loading opens the file
+read-only.
 """
 
 import json
-import os
 import pathlib
 import sqlite3
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 
 import numpy as np
 
 from ..errors import DatabaseError, InputError
+from ..safe_write import replacing
 from ..validation import as_float_matrix
+from .database_file import (
+    FORMAT_NAME,
+    SCHEMA_VERSION,
+    check_database_file,
+    check_points,
+    damaged,
+    meta_field,
+    read_arrays,
+    read_meta,
+    stored_eigenspace,
+    stored_entries,
+    stored_template,
+)
 from .eigenspace import Eigenspace
+from .entry import ENTRY_COLUMNS, Entry
 from .index import BTreeIndex, write_points
-from .quantiser import Quantiser
 from .template import MotionTemplate
+from .template_rows import TemplateRows
 
 __all__ = ["SCHEMA_VERSION", "Entry", "MotionDatabase", "build_database"]
 
-SCHEMA_VERSION = 2
-FORMAT_NAME = "eigenmotion-motion-database"
 _TABLES = ("meta", "arrays", "entries", "points")
-_SQLITE_MAGIC = b"SQLite format 3\x00"
-_ENTRY_COLUMNS = ("motion", "action", "frame_start", "frame_end", "fps",
-                  "azimuth_deg", "elevation_deg", "origin", "source", "take")
-ORIGINS = ("avatar", "footage")
-
-
-@dataclass(frozen=True)
-class Entry:
-    """What one database point is a template of.
-
-    Attributes
-    ----------
-    motion : str
-        Motion id, e.g. ``"fall"``.
-    action : str
-        Source 3D action whose motion capture keys for this entry.
-    frame_start, frame_end : int
-        Frame range of the clip (end inclusive): in the action for avatar
-        entries, in the video (0-based) for footage entries.
-    fps : float
-        Frame rate of the clip.
-    azimuth_deg, elevation_deg : float
-        Direction of the (virtual or real) camera that filmed it.
-    origin : {"avatar", "footage"}
-        Filmed by the virtual ring, or made from real footage (claim 3).
-    source : str
-        Footage entries: the video file.
-    take : int
-        Footage entries: one number per labelled clip added, shared by the
-        windows cut from it (what the panel lists and removes); -1 otherwise.
-    """
-
-    motion: str
-    action: str = ""
-    frame_start: int = 0
-    frame_end: int = 0
-    fps: float = 30.0
-    azimuth_deg: float = 0.0
-    elevation_deg: float = 0.0
-    origin: str = "avatar"
-    source: str = ""
-    take: int = -1
-
-    def __post_init__(self):
-        if not isinstance(self.motion, str) or not self.motion.strip():
-            raise InputError(f"entry motion must be a non-empty string, got {self.motion!r}")
-        if not (np.isfinite(self.fps) and self.fps > 0):
-            raise InputError(f"entry fps must be positive, got {self.fps}")
-        if self.origin not in ORIGINS:
-            raise InputError(f"entry origin must be one of {ORIGINS}, got {self.origin!r}")
-        if self.frame_end < self.frame_start:
-            raise InputError(f"entry frame range {self.frame_start}-{self.frame_end} is reversed")
+_ARRAYS = ("mean", "components", "explained_variance", "explained_variance_ratio",
+           "quantiser_origin", "quantiser_width")
 
 
 class MotionDatabase:
@@ -115,8 +78,9 @@ class MotionDatabase:
         a motion without one uses ``threshold``.
     path : str or None
         File this database was loaded from.
-    templates : ndarray of float16, shape (n_entries, n_features), optional
-        The entries' templates, for refitting (see :meth:`with_entries`).
+    templates : TemplateRows or array-like, shape (n_entries, n_features), optional
+        The entries' templates, for refitting (see :meth:`with_entries`); kept as
+        float16 rows (:class:`~.template_rows.TemplateRows`, possibly on disk).
     """
 
     def __init__(self, template, eigenspace, index, entries, threshold=None, path=None,
@@ -128,7 +92,9 @@ class MotionDatabase:
         self.threshold = None if threshold is None else float(threshold)
         self.motion_thresholds = _motion_thresholds(motion_thresholds)
         self.path = path
-        self.templates = None if templates is None else np.asarray(templates, dtype=np.float16)
+        if templates is not None and not isinstance(templates, TemplateRows):
+            templates = TemplateRows.of(np.asarray(templates, dtype=np.float16))
+        self.templates = None if templates is None else templates.as_float16()
 
     def __len__(self):
         return len(self.entries)
@@ -180,8 +146,8 @@ class MotionDatabase:
             diff = ", ".join(f"{k}={template_params.get(k)!r} (database: {mine[k]!r})"
                              for k in mine if template_params.get(k) != mine[k])
             raise InputError(f"templates made with other parameters than the database's: {diff}")
-        X = as_float_matrix(templates, "templates", n_features=self.template.n_features)
-        return self._refit(np.concatenate([self._stored(), X]), list(self.entries) + list(entries))
+        rows = _as_rows(templates, self.template.n_features)
+        return self._refit(self._stored() + rows, list(self.entries) + list(entries))
 
     def without_entries(self, ids):
         """A new database without the entries at rows ``ids`` (eigenspace refit)."""
@@ -192,17 +158,21 @@ class MotionDatabase:
         keep = [i for i in range(len(self.entries)) if i not in drop]
         if len(keep) < 2:
             raise InputError("a database needs at least two entries; not removing them all")
-        return self._refit(self._stored()[keep], [self.entries[i] for i in keep])
+        return self._refit(self._stored().take(keep), [self.entries[i] for i in keep])
 
     def _stored(self):
         if self.templates is None:
             raise DatabaseError(f"{self.path or 'this database'} keeps no templates, so its "
                                 f"eigenspace cannot be refit; rebuild it")
-        return self.templates.astype(np.float32)
+        return self.templates
 
     # -- persistence --------------------------------------------------------
     def save(self, path):
-        """Write the database to ``path`` atomically (temp file + rename).
+        """Write the database to ``path`` atomically (:func:`~..safe_write.replacing`: a
+        link's target is updated, the file's mode kept, a crashed writer's temp files removed).
+
+        Callers that read, change and write one file hold its
+        :class:`~..writer_lock.WriterLock` around all three.
 
         Returns
         -------
@@ -210,25 +180,16 @@ class MotionDatabase:
             The written file.
         """
         path = pathlib.Path(path)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
         try:
-            if tmp.exists():
-                tmp.unlink()
-            conn = sqlite3.connect(tmp)
-            try:
-                with conn:
-                    self._write(conn)
-            finally:
-                conn.close()
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
+            with replacing(path) as tmp:
+                conn = sqlite3.connect(tmp)
+                try:
+                    with conn:
+                        self._write(conn)
+                finally:
+                    conn.close()
         except (OSError, sqlite3.Error) as exc:
-            tmp.unlink(missing_ok=True)
             raise DatabaseError(f"cannot write motion database {str(path)!r}: {exc}") from exc
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
         return path
 
     def _write(self, conn):
@@ -255,20 +216,20 @@ class MotionDatabase:
             "explained_variance_ratio": es.explained_variance_ratio_,
             "quantiser_origin": q.origin_, "quantiser_width": q.width_,
         }
-        if self.templates is not None:
-            arrays["templates"] = self.templates
         conn.executemany("INSERT INTO arrays VALUES (?, ?, ?, ?)", [
             (name, a.dtype.str, json.dumps(list(a.shape)), np.ascontiguousarray(a).tobytes())
             for name, a in arrays.items()])
+        if self.templates is not None:
+            _write_rows(conn, "templates", self.templates)
         conn.execute("CREATE TABLE entries (id INTEGER PRIMARY KEY, motion TEXT NOT NULL, "
                      "action TEXT NOT NULL, frame_start INTEGER NOT NULL, "
                      "frame_end INTEGER NOT NULL, fps REAL NOT NULL, "
                      "azimuth_deg REAL NOT NULL, elevation_deg REAL NOT NULL, "
                      "origin TEXT NOT NULL, source TEXT NOT NULL, take INTEGER NOT NULL)")
         conn.executemany(
-            f"INSERT INTO entries (id, {', '.join(_ENTRY_COLUMNS)}) "
-            f"VALUES ({', '.join('?' * (len(_ENTRY_COLUMNS) + 1))})",
-            [(i, *(asdict(e)[c] for c in _ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
+            f"INSERT INTO entries (id, {', '.join(ENTRY_COLUMNS)}) "
+            f"VALUES ({', '.join('?' * (len(ENTRY_COLUMNS) + 1))})",
+            [(i, *(asdict(e)[c] for c in ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
         coords = self.coordinates()
         write_points(conn, "points", np.arange(len(self.entries)), q.keys(coords), coords)
 
@@ -283,7 +244,7 @@ class MotionDatabase:
             tables, or another schema version; the message names the file.
         """
         path = pathlib.Path(path)
-        _check_header(path)
+        check_database_file(path)
         try:
             conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
         except sqlite3.Error as exc:
@@ -293,54 +254,46 @@ class MotionDatabase:
         except sqlite3.DatabaseError as exc:
             conn.close()
             raise DatabaseError(f"{path}: corrupt or truncated motion database ({exc})") from exc
-        except (DatabaseError, InputError, KeyError, ValueError) as exc:
+        except DatabaseError:
             conn.close()
-            if isinstance(exc, DatabaseError):
-                raise
-            raise DatabaseError(f"{path}: damaged motion database ({exc})") from exc
+            raise
+        except (InputError, KeyError, ValueError, TypeError, IndexError, OverflowError) as exc:
+            conn.close()   # a value the checks above did not foresee: still named, no traceback
+            raise damaged(path, f"{type(exc).__name__}: {exc}") from exc
 
     @classmethod
     def _read(cls, conn, path):
+        """Assemble the database from checked parts (:mod:`.database_file`)."""
         tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
         missing = [t for t in _TABLES if t not in tables]
         if missing:
             raise DatabaseError(f"{path}: not an Eigenmotion motion database "
                                 f"(missing table(s): {', '.join(missing)})")
-        meta = {k: json.loads(v) for k, v in conn.execute("SELECT name, value FROM meta")}
-        if meta.get("format") != FORMAT_NAME:
-            raise DatabaseError(f"{path}: not an Eigenmotion motion database "
-                                f"(format {meta.get('format')!r})")
-        version = meta.get("schema_version")
-        if version != SCHEMA_VERSION:
-            raise DatabaseError(f"{path}: schema version {version}, but this Eigenmotion reads "
-                                f"version {SCHEMA_VERSION}; rebuild the database")
-        arrays = {}
-        for name, dtype, shape, data in conn.execute("SELECT name, dtype, shape, data FROM arrays"):
-            arrays[name] = np.frombuffer(data, dtype=np.dtype(dtype)).reshape(json.loads(shape))
-        eigenspace = Eigenspace.from_arrays(
-            arrays["mean"], arrays["components"], arrays["explained_variance"],
-            arrays["explained_variance_ratio"], meta["eigenspace"]["n_samples_seen"],
-            n_components=meta["eigenspace"]["n_components"])
-        quantiser = Quantiser.from_arrays(arrays["quantiser_origin"], arrays["quantiser_width"],
-                                          meta["index"]["n_sections"])
-        rows = conn.execute(f"SELECT {', '.join(_ENTRY_COLUMNS)} FROM entries ORDER BY id").fetchall()
-        entries = [Entry(*row) for row in rows]
+        meta = read_meta(conn, path)
+        arrays = read_arrays(conn, path)
+        absent = [n for n in _ARRAYS if n not in arrays]
+        if absent:
+            raise damaged(path, f"array(s) {', '.join(absent)} missing")
+        template = stored_template(meta, path)
+        eigenspace, quantiser = stored_eigenspace(meta, arrays, template, path)
+        entries = stored_entries(conn, path)
         index = BTreeIndex(n_digits=quantiser.n_digits_, n_sections=quantiser.n_sections_,
-                           leaf_size=meta["index"]["leaf_size"])
+                           leaf_size=meta_field(meta, "index.leaf_size", path, int, 1))
         index.load(conn, "points", quantiser, eigenspace.n_components_)
-        if index.ntotal != len(entries) or not entries:
-            raise DatabaseError(f"{path}: {len(entries)} entries but {index.ntotal} indexed points")
-        # Files saved before templates had phases were made with one overlay.
-        template = MotionTemplate(**{"phases": 1, **meta["template"]})
         templates = arrays.get("templates")
         if templates is not None and templates.shape != (len(entries), template.n_features):
-            raise DatabaseError(f"{path}: stored templates have shape {templates.shape}, expected "
+            raise damaged(path, f"stored templates have shape {templates.shape}, expected "
                                 f"({len(entries)}, {template.n_features})")
+        templates = None if templates is None else TemplateRows.of(templates)
+        check_points(index, len(entries), path, templates, eigenspace.mean_)
         try:
             motion_thresholds = _motion_thresholds(meta.get("motion_thresholds"))
         except InputError as exc:
-            raise DatabaseError(f"{path}: {exc}") from None
-        return cls(template, eigenspace, index, entries, threshold=meta.get("threshold"),
+            raise damaged(path, exc) from None
+        threshold = meta_field(meta, "threshold", path, float, optional=True)
+        if threshold is not None and not threshold > 0:
+            raise damaged(path, f"threshold is {threshold!r}, expected a positive distance")
+        return cls(template, eigenspace, index, entries, threshold=threshold,
                    path=str(path), templates=templates, motion_thresholds=motion_thresholds)
 
     def close(self):
@@ -360,18 +313,23 @@ class MotionDatabase:
                 f"k={self.eigenspace.n_components_}, path={self.path!r})")
 
 
-def _check_header(path):
-    if not path.is_file():
-        raise DatabaseError(f"{path}: no such motion database file")
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(len(_SQLITE_MAGIC))
-    except OSError as exc:
-        raise DatabaseError(f"{path}: cannot read motion database: {exc}") from exc
-    if not head:
-        raise DatabaseError(f"{path}: empty file, not a motion database")
-    if head != _SQLITE_MAGIC:
-        raise DatabaseError(f"{path}: not an Eigenmotion motion database (not an SQLite file)")
+def _write_rows(conn, name, rows):
+    """Template rows into the ``arrays`` table a block at a time (SQLite's incremental
+    blob I/O), so that writing never holds them all in memory."""
+    cur = conn.execute("INSERT INTO arrays VALUES (?, ?, ?, zeroblob(?))",
+                       (name, "<f2", json.dumps(list(rows.shape)), rows.nbytes))
+    with conn.blobopen("arrays", "data", cur.lastrowid) as blob:
+        for block in rows.blocks(dtype=np.float16):
+            blob.write(block.astype("<f2").tobytes())
+
+
+def _as_rows(templates, n_features):
+    if isinstance(templates, TemplateRows):
+        if templates.n_features != n_features:
+            raise InputError(f"templates has {templates.n_features} features, expected "
+                             f"{n_features}")
+        return templates
+    return TemplateRows.of(as_float_matrix(templates, "templates", n_features=n_features))
 
 
 def _motion_thresholds(values):
@@ -394,8 +352,9 @@ def build_database(templates, entries, template=None, n_components=0.95, n_digit
 
     Parameters
     ----------
-    templates : array-like of float32, shape (n, n_features)
-        Template vectors, one per entry (from :meth:`MotionTemplate.transform`).
+    templates : array-like of float32, shape (n, n_features), or TemplateRows
+        Template vectors, one per entry (from :meth:`MotionTemplate.transform`);
+        rows too many for memory are fitted streamed (:meth:`Eigenspace.fit_rows`).
     entries : sequence of Entry, length n
     template : MotionTemplate, optional
         The parameters the templates were made with (default parameters if None).
@@ -410,13 +369,17 @@ def build_database(templates, entries, template=None, n_components=0.95, n_digit
         In memory; call :meth:`MotionDatabase.save` to write it.
     """
     template = MotionTemplate() if template is None else template
-    X = as_float_matrix(templates, "templates", n_features=template.n_features, min_rows=2)
+    rows = _as_rows(templates, template.n_features)
+    if len(rows) < 2:
+        raise InputError(f"templates needs at least 2 rows, got {len(rows)}")
     entries = list(entries)
-    if len(entries) != X.shape[0]:
-        raise InputError(f"{X.shape[0]} templates but {len(entries)} entries")
+    if len(entries) != len(rows):
+        raise InputError(f"{len(rows)} templates but {len(entries)} entries")
     if not all(isinstance(e, Entry) for e in entries):
         raise InputError("entries must be Entry objects")
-    eigenspace = Eigenspace(n_components=n_components).fit(X)
+    eigenspace = Eigenspace(n_components=n_components).fit_rows(rows)
+    coords = np.concatenate([eigenspace.transform(block) for block in rows.blocks()])
     index = BTreeIndex(n_digits=n_digits, n_sections=n_sections, section_width=section_width,
-                       leaf_size=leaf_size).fit(eigenspace.transform(X))
-    return MotionDatabase(template, eigenspace, index, entries, threshold=threshold, templates=X)
+                       leaf_size=leaf_size).fit(coords)
+    return MotionDatabase(template, eigenspace, index, entries, threshold=threshold,
+                          templates=rows)

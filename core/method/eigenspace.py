@@ -91,28 +91,66 @@ class Eigenspace:
         self._check_n_components()
         X = as_float_matrix(X, "X", min_rows=2)
         n, d = X.shape
-        Xd = X.astype(np.float64)
-        mean = Xd.mean(axis=0)
-        Xc = Xd - mean
+        Xc = X.astype(np.float64)
+        mean = Xc.mean(axis=0)
+        Xc -= mean      # in place: one float64 copy of the templates, not two
+        # The total scatter a block of rows at a time: no second n×d array.
+        total = float(sum(np.einsum("ij,ij->", b, b) for b in np.array_split(Xc, max(1, n // 256))))
         if n < d:
-            # Snapshot method: eigenvectors of Xc Xcᵀ (n×n) map to those of XcᵀXc.
+            # Snapshot method: eigenvectors of Xc Xcᵀ (n×n) map to those of XcᵀXc; only the
+            # components kept are mapped (d×k, not d×n).
             evals, vecs = _nonzero_eigh(Xc @ Xc.T)
-            comps = ((Xc.T @ vecs) / np.sqrt(evals)).T
+            k = self._resolve_k(evals / total) if evals.size else 0
+            comps = ((Xc.T @ vecs[:, :k]) / np.sqrt(evals[:k])).T
         else:
             evals, vecs = _nonzero_eigh(Xc.T @ Xc)
             comps = vecs.T
+        return self._set_fitted(mean, evals, comps, total, n, d)
+
+    def fit_rows(self, rows, memory_bytes=None):
+        """Learn the eigenspace of :class:`~.template_rows.TemplateRows`, within a memory bound.
+
+        Rows whose float64 copy fits in ``memory_bytes`` (default
+        :data:`~.streamed_fit.FIT_IN_MEMORY_BYTES`) are fitted exactly by :meth:`fit`;
+        more are fitted by a streamed randomized range finder
+        (:func:`~.streamed_fit.streamed_eigenpairs`), a block at a time, so a long
+        footage take never needs its templates in memory.
+
+        Returns
+        -------
+        self
+        """
+        from .streamed_fit import FIT_IN_MEMORY_BYTES, streamed_eigenpairs
+
+        self._check_n_components()
+        budget = FIT_IN_MEMORY_BYTES if memory_bytes is None else memory_bytes
+        if len(rows) * rows.n_features * 8 <= budget:
+            return self.fit(rows.to_array())
+        if len(rows) < 2:
+            raise InputError(f"X needs at least 2 rows, got {len(rows)}")
+        mean, evals, comps, total = streamed_eigenpairs(rows, self._enough)
+        return self._set_fitted(mean, evals, comps, total, len(rows), rows.n_features)
+
+    def _enough(self, evals, total):
+        """Whether ``evals`` (the largest, descending) already hold the components kept."""
+        k = self.n_components
+        if k is None:
+            return False
+        if isinstance(k, (int, np.integer)):
+            return evals.size >= k
+        return evals.sum() >= (float(k) - 1e-9) * total
+
+    def _set_fitted(self, mean, evals, comps, total, n, d):
         if evals.size == 0:
             raise InputError("X has no variance: all templates are identical")
-
-        total = float((Xc ** 2).sum())
         ratio = evals / total
         k = self._resolve_k(ratio)
         comps = comps[:k]
         # Deterministic signs: eigh may return v or -v depending on the LAPACK build.
         signs = np.sign(comps[np.arange(k), np.abs(comps).argmax(axis=1)])
-        comps *= signs[:, None]
+        comps = comps * signs[:, None]
 
-        self.mean_ = mean.astype(np.float32)
+        self.mean_ = np.asarray(mean).astype(np.float32)
         self.components_ = np.ascontiguousarray(comps, dtype=np.float32)
         self.explained_variance_ = (evals[:k] / (n - 1)).astype(np.float32)
         self.explained_variance_ratio_ = ratio[:k].astype(np.float32)

@@ -1,0 +1,241 @@
+"""A motion database file on disk: what it is, and its contents read with every value checked.
+
+Cheap questions asked of a path: is it an SQLite file at all (a clear message
+before SQLite's own), is it an Eigenmotion database (``build --out`` replaces
+nothing else), and how many footage takes does it hold (``build --out`` would
+throw them away, so it asks for ``--force``). Then the checked readers that
+:meth:`~.database.MotionDatabase.load` assembles a database from.
+"""
+
+import json
+import math
+import sqlite3
+
+import numpy as np
+
+from ..errors import DatabaseError, InputError
+from ..safe_write import FileKind
+from .eigenspace import Eigenspace
+from .entry import ENTRY_COLUMNS, Entry
+from .quantiser import Quantiser
+from .template import MotionTemplate
+
+__all__ = ["FORMAT_NAME", "SCHEMA_VERSION", "MOTION_DATABASE", "check_database_file",
+           "footage_takes", "damaged", "read_meta", "meta_field", "read_arrays", "check_points",
+           "stored_template", "stored_eigenspace", "stored_entries"]
+
+SCHEMA_VERSION = 2
+FORMAT_NAME = "eigenmotion-motion-database"
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def check_database_file(path):
+    """Raise :class:`DatabaseError` unless ``path`` is a readable SQLite file."""
+    if path.is_dir():
+        raise DatabaseError(f"{path}: is a folder, not a motion database file")
+    if not path.is_file():
+        raise DatabaseError(f"{path}: no such motion database file")
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(_SQLITE_MAGIC))
+    except OSError as exc:
+        raise DatabaseError(f"{path}: cannot read motion database: {exc}") from exc
+    if not head:
+        raise DatabaseError(f"{path}: empty file, not a motion database")
+    if head != _SQLITE_MAGIC:
+        raise DatabaseError(f"{path}: not an Eigenmotion motion database (not an SQLite file)")
+
+
+def _read_only(path):
+    return sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+
+
+def _is_motion_database(path):
+    try:
+        check_database_file(path)
+        conn = _read_only(path)
+        try:
+            row = conn.execute("SELECT value FROM meta WHERE name = 'format'").fetchone()
+        finally:
+            conn.close()
+        return row is not None and json.loads(row[0]) == FORMAT_NAME
+    except (DatabaseError, sqlite3.Error, ValueError, TypeError):
+        return False
+
+
+MOTION_DATABASE = FileKind("an Eigenmotion motion database", _is_motion_database)
+
+
+def footage_takes(path):
+    """Number of footage takes in the database file ``path``; None when it cannot be told
+    (a damaged file)."""
+    try:
+        conn = _read_only(path)
+        try:
+            row = conn.execute("SELECT COUNT(DISTINCT take) FROM entries "
+                               "WHERE origin = 'footage'").fetchone()
+        finally:
+            conn.close()
+    except sqlite3.Error:
+        return None
+    return int(row[0])
+
+
+# -- checked reading ------------------------------------------------------------------
+# A database file is input like any other: every value read from it is checked for
+# type and range here, so a damaged or tampered file fails with one DatabaseError that
+# names the field, never a traceback from deep inside numpy and never a silent wrong
+# answer (NaN coordinates, ids that name no entry, a zero section count).
+
+_ARRAY_DTYPES = {"<f2", "<f4", "<f8"}
+_BAD = object()
+
+
+def damaged(path, what):
+    """The DatabaseError of a file whose contents are wrong; ``what`` names the field."""
+    return DatabaseError(f"{path}: damaged motion database ({what})")
+
+
+def read_meta(conn, path):
+    """The ``meta`` table as {name: JSON value}, its format and schema version checked."""
+    meta = {}
+    for name, value in conn.execute("SELECT name, value FROM meta"):
+        try:
+            meta[name] = json.loads(value)
+        except (TypeError, ValueError):
+            raise damaged(path, f"meta {name!r} is not JSON text") from None
+    if meta.get("format") != FORMAT_NAME:
+        raise DatabaseError(f"{path}: not an Eigenmotion motion database "
+                            f"(format {meta.get('format')!r})")
+    version = meta.get("schema_version")
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise damaged(path, f"its schema version is {version!r}, not a whole number")
+    if version != SCHEMA_VERSION:
+        raise DatabaseError(f"{path}: schema version {version}, but this Eigenmotion reads "
+                            f"version {SCHEMA_VERSION}; rebuild the database")
+    return meta
+
+
+def meta_field(meta, dotted, path, kind, minimum=None, optional=False):
+    """``meta["a"]["b"]`` for ``dotted`` "a.b", checked: ``kind`` int or float (finite,
+    at least ``minimum``), dict or str; None allowed when ``optional``."""
+    value = meta
+    for part in dotted.split("."):
+        value = value.get(part, _BAD) if isinstance(value, dict) else _BAD
+    if value is _BAD or value is None:
+        if optional and value is None:
+            return None
+        raise damaged(path, f"{dotted} is missing")
+    number = kind in (int, float)
+    ok = isinstance(value, (int, float) if kind is float else kind) and not isinstance(value, bool)
+    if ok and number:
+        ok = math.isfinite(value) and (minimum is None or value >= minimum)
+    if not ok:
+        want = {int: "a whole number", float: "a finite number", dict: "a mapping",
+                str: "text"}[kind]
+        if minimum is not None:
+            want += f" of at least {minimum:g}"
+        raise damaged(path, f"{dotted} is {value!r}, expected {want}")
+    return value
+
+
+def read_arrays(conn, path):
+    """The ``arrays`` table as {name: ndarray}: known float dtypes, whole shapes, data of
+    the shape's length, every value finite."""
+    arrays = {}
+    for name, dtype, shape, data in conn.execute("SELECT name, dtype, shape, data FROM arrays"):
+        if dtype not in _ARRAY_DTYPES:
+            raise damaged(path, f"array {name!r} has dtype {dtype!r}, expected one of "
+                                f"{', '.join(sorted(_ARRAY_DTYPES))}")
+        try:
+            dims = json.loads(shape)
+        except (TypeError, ValueError):
+            dims = None
+        if not isinstance(dims, list) or not all(
+                isinstance(d, int) and not isinstance(d, bool) and d >= 0 for d in dims):
+            raise damaged(path, f"array {name!r} has shape {shape!r}, expected a list of sizes")
+        size = int(np.prod(dims, dtype=np.int64)) * np.dtype(dtype).itemsize
+        if not isinstance(data, bytes) or len(data) != size:
+            raise damaged(path, f"array {name!r} holds {len(data) if isinstance(data, bytes) else 0}"
+                                f" bytes, its shape {dims} needs {size}")
+        array = np.frombuffer(data, dtype=np.dtype(dtype)).reshape(dims)
+        if not np.isfinite(array).all():
+            raise damaged(path, f"array {name!r} holds NaN or infinite values")
+        arrays[name] = array
+    return arrays
+
+
+def check_points(index, n_entries, path, templates=None, mean=None):
+    """The stored points are one per entry (ids 0..n-1), under the keys their
+    coordinates quantise to, with finite coordinates no farther out than their template
+    allows (a projection is never longer than ``template - mean``)."""
+    ids = np.sort(index.ids_)
+    if ids.size != n_entries or not np.array_equal(ids, np.arange(n_entries)):
+        extra = sorted(set(index.ids_.tolist()) - set(range(n_entries)))[:3]
+        raise damaged(path, f"{index.ids_.size} indexed points for {n_entries} entries"
+                            + (f"; point ids {extra} name no entry" if extra else ""))
+    coords = index.coords_
+    if not np.isfinite(coords).all():
+        raise damaged(path, "point coordinates hold NaN or infinite values")
+    if not np.array_equal(index.keys_, index.quantiser_.keys(coords)):
+        raise damaged(path, "point keys do not match their coordinates")
+    if templates is not None:   # a block of rows at a time: a large database stays small
+        reach = np.empty(n_entries, dtype=np.float32)
+        start = 0
+        for block in templates.blocks():
+            reach[start:start + block.shape[0]] = np.linalg.norm(block - mean, axis=1)
+            start += block.shape[0]
+        if (np.linalg.norm(coords.astype(np.float64), axis=1) > 1.01 * reach[index.ids_] + 1e-3).any():
+            raise damaged(path, "point coordinates lie outside what their templates allow")
+
+
+def stored_template(meta, path):
+    params = meta_field(meta, "template", path, dict)
+    unknown = sorted(set(params) - set(MotionTemplate().get_params()))
+    if unknown:
+        raise damaged(path, f"template parameters: unknown parameter(s) {', '.join(unknown)}")
+    try:   # files saved before templates had phases were made with one overlay
+        return MotionTemplate(**{"phases": 1, **params})
+    except (InputError, TypeError, ValueError) as exc:
+        raise damaged(path, f"template parameters: {exc}") from None
+
+
+def stored_eigenspace(meta, arrays, template, path):
+    """(Eigenspace, Quantiser) from checked arrays and fields."""
+    n_features, components = template.n_features, arrays["components"]
+    k = components.shape[0] if components.ndim == 2 else -1
+    shapes = {"mean": (n_features,), "components": (k, n_features), "explained_variance": (k,),
+              "explained_variance_ratio": (k,)}
+    for name, shape in shapes.items():
+        if k < 1 or arrays[name].shape != shape:
+            raise damaged(path, f"array {name!r} has shape {arrays[name].shape}, expected "
+                                f"{shape} for {n_features} template features")
+    n_components = meta_field(meta, "eigenspace.n_components", path, float, 0)
+    eigenspace = Eigenspace.from_arrays(
+        arrays["mean"], components, arrays["explained_variance"],
+        arrays["explained_variance_ratio"],
+        meta_field(meta, "eigenspace.n_samples_seen", path, int, 0),
+        n_components=int(n_components) if n_components >= 1 else n_components)
+    n_sections = meta_field(meta, "index.n_sections", path, int, 1)
+    origin, width = arrays["quantiser_origin"], arrays["quantiser_width"]
+    if origin.ndim != 1 or origin.shape != width.shape or not 1 <= origin.size <= k \
+            or not (width > 0).all():
+        raise damaged(path, f"quantiser arrays of shapes {origin.shape} and {width.shape}: "
+                            f"expected 1 to {k} key digits with positive widths")
+    return eigenspace, Quantiser.from_arrays(origin, width, n_sections)
+
+
+def stored_entries(conn, path):
+    rows = conn.execute(f"SELECT {', '.join(ENTRY_COLUMNS)} FROM entries ORDER BY id").fetchall()
+    if not rows:
+        raise damaged(path, "no entries")
+    ids = [r[0] for r in conn.execute("SELECT id FROM entries ORDER BY id")]
+    if ids != list(range(len(ids))):
+        raise damaged(path, "entry ids are not 0 to n-1")
+    entries = []
+    for i, row in enumerate(rows):
+        try:
+            entries.append(Entry(*row))
+        except InputError as exc:
+            raise damaged(path, f"entry {i}: {exc}") from None
+    return entries
