@@ -51,10 +51,9 @@ from eigenmotion.core.params import FollowParams
 from eigenmotion.core.transfer.footage_camera import FootageCamera
 from eigenmotion.core.transfer.performer import follow_performer
 from tools.package_alias import ROOT
-from tools.take_scores import old_keying, score_take, turns
+from tools.take_scores import DROP, old_keying, score_take, turns
 
 LE2I = ROOT.parent / "shared" / "data" / "le2i"
-DROP = 0.1   # metres the keyed hips come down by when a keyed fall has begun
 # (name, size, height m, tilt deg, horizontal field of view deg)
 CAMERAS = (("low", (640, 480), 1.3, 5.0, 65.0), ("cctv", (320, 240), 2.5, 20.0, 60.0),
            ("ceiling", (640, 480), 2.9, 30.0, 75.0), ("narrow", (320, 240), 1.8, 12.0, 50.0))

@@ -365,3 +365,43 @@ def test_a_take_that_is_all_walking_on_the_spot_is_still_keyed():
     segs = [Segment("walk", 0, 59, 0.3, 1.0, True, (0.0, 0.0), ())]
     perf = bake_performance(segs, 60, 25.0, path=np.tile([0.5, 4.0], (60, 1)))
     assert [k[0] for k in perf.keyed] == ["walk"]    # nothing else to hold: walked in place
+
+
+@pytest.mark.parametrize("shift", [-12, 0, 9])
+def test_a_fall_starts_where_the_figure_goes_down_in_the_footage(shift):
+    """Oracle: the figure's height share (what the footage shows) is the fall clip's own,
+    starting ``shift`` frames from the segment's start, with noise and unseen frames; the
+    keyed fall starts there (issue 16: the active phase where the footage's motion is)."""
+    from eigenmotion.core.transfer.lineup import clip_stature
+
+    part = active_part(build_clip("fall"))
+    segs, n = _walk_then_fall(n_fall=part.n_frames)
+    fps = 30.0
+    own = clip_stature(part)
+    stature = np.ones(n)
+    begin = 80 + shift
+    stature[begin:begin + own.size] = own
+    stature[begin + own.size:] = own[-1]
+    rng = np.random.default_rng(4)
+    stature += rng.normal(0, 0.03, n)
+    stature[rng.random(n) < 0.2] = np.nan                          # frames nobody was measured
+    perf = bake_performance(segs, n, fps, stature=stature)
+    fall = perf.timing[[t["motion"] for t in perf.timing].index("fall")]
+    assert fall["first"] == 80                                      # the segment as recognised
+    drop = np.flatnonzero(perf.root[:, 2] < part.root[:, 2].min() / 2)[0]
+    assert abs(drop - (begin + np.flatnonzero(part.root[:, 2] < part.root[:, 2].min() / 2)[0])) <= 1
+    without = bake_performance(segs, n, fps)
+    assert np.flatnonzero(without.root[:, 2] < part.root[:, 2].min() / 2)[0] == \
+        80 + np.flatnonzero(part.root[:, 2] < part.root[:, 2].min() / 2)[0]
+
+
+def test_a_fall_is_not_moved_without_a_seen_figure_or_a_height_change():
+    from eigenmotion.core.transfer.lineup import lined_up_start
+
+    fall = active_part(build_clip("fall"))
+    seen = np.full(200, np.nan)
+    seen[::4] = 0.5                                                  # a quarter measured
+    assert lined_up_start(fall, 1.0, seen, 80, 50, 110, 30.0) == 80
+    assert lined_up_start(fall, 1.0, None, 80, 50, 110, 30.0) == 80
+    wave = build_clip("wave_one_hand")                               # its height hardly changes
+    assert lined_up_start(wave, 1.0, np.ones(200), 80, 50, 110, 30.0) == 80

@@ -46,6 +46,19 @@ def _cadence(timing, first, last):
             "/".join(sorted({t["cadence"] for t in rows})))
 
 
+DROP = 0.1   # metres the hips come down by when a fall has begun
+
+
+def keyed_drop(perf, true):
+    """Frames from the scripted hips' first drop of :data:`DROP` to the keyed hips' (None
+    when they never drop that far): the keyed fall's onset error."""
+    def first_low(root):
+        low = np.flatnonzero(root[:, 2] < -DROP)
+        return int(low[0]) if low.size else None
+    keyed, scripted = first_low(perf.root), first_low(true.root)
+    return None if keyed is None or scripted is None else keyed - scripted
+
+
 def score_take(truth, doc, segments, fps, params):
     """One row of the scripted-take table."""
     followed = follow_performer(doc, segments, params=params)
@@ -60,7 +73,7 @@ def score_take(truth, doc, segments, fps, params):
     true_cadence, _ = _cadence(true.timing, a, b)
     fall = [s for s in truth["segments"] if s.motion == "fall"]
     keyed_falls = [t for t in perf.keyed if t[0] == "fall"]
-    onset = (keyed_falls[0][1] - fall[0].start_frame) if fall and keyed_falls else None
+    onset = keyed_drop(perf, true) if fall and keyed_falls else None
     cam = followed.camera
     return {"performance": perf, "camera": cam, "note": followed.note, "path_median": float(np.median(error)),
             "path_p90": float(np.percentile(error, 90)),

@@ -165,6 +165,8 @@ def _check_clips(clips, db):
     for clip in clips:
         check_entry_text("motion", clip.motion)
         check_entry_text("action", clip.action)
+        for video in clip.videos:
+            check_entry_text("source", str(video))
         _check_motion(clip, db)
         if not clip.videos:
             raise InputError(f"clip of {clip.motion!r} names no video")

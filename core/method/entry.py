@@ -78,5 +78,5 @@ def check_entry_text(name, value):
     characters, so a stored name can never forge a line of output."""
     if not isinstance(value, str):
         raise InputError(f"entry {name} must be text, got {value!r}")
-    if any(unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp") for c in value):
+    if any(unicodedata.category(c) in ("Cc", "Zl", "Zp") for c in value):
         raise InputError(f"entry {name} {value!r} holds control characters")

@@ -12,7 +12,7 @@ import numpy as np
 
 from .footage_camera import UPRIGHT_SHARE
 
-__all__ = ["smoothed", "filled", "floor_path", "velocity", "heading", "step_rate"]
+__all__ = ["smoothed", "filled", "floor_path", "stature", "velocity", "heading", "step_rate"]
 
 SMOOTH_SECONDS = 0.25     # the path's smoothing (1 sd): well under a step, over the pixel jitter
 HEADING_SECONDS = 0.5     # the heading's (1 sd): the ground contact hops from foot to foot
@@ -93,6 +93,22 @@ def floor_path(camera, track, fps):
         tall_enough = (contact[:, 1] - track.top * w) >= UPRIGHT_SHARE * standing  # NaN: not
     points[feet_out | ~tall_enough] = np.nan
     return filled(smoothed(points, SMOOTH_SECONDS * fps))
+
+
+def stature(camera, track):
+    """The figure's height (n,) as a share of a person standing where it touches the floor.
+
+    About 1 while the person stands or walks, falling towards 0.2 as they lie down: what
+    a one-shot motion is lined up with (:mod:`.timeline`). NaN where nobody is in view, the
+    picture's edge cuts the figure, or the contact is at or above the horizon.
+    """
+    w = camera.size[0]
+    contact = track.contact * w
+    standing = contact[:, 1] - camera.standing_tops(contact)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = (contact[:, 1] - track.top * w) / standing
+    share[~track.whole | ~(standing > 0)] = np.nan
+    return share
 
 
 def velocity(path, fps):

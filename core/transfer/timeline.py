@@ -12,8 +12,10 @@ placed by the kind of motion it is (issue 16):
 * **one-shot** (fall, sit down, pick up, …): its moving part
   (:func:`~..avatar.motion_library.active_part`) at its natural speed, sped
   up or slowed down at most to :data:`ONE_SHOT_RATES` to fit the segment,
-  started where the segment starts and holding its final pose to the end;
-  placed where the person was at the start, facing as the matched view says;
+  started where the figure's height in the footage changes as the clip's does
+  (:mod:`.lineup`; else where the segment starts) and holding its final pose
+  to the end; placed where the person was at the start, facing as the matched
+  view says;
 * **still**: the pose reached so far, held (a fall stays lying); so is a
   gait segment over which the person does not travel (lying after a fall,
   answered ``run``: a gait carries a person across the floor);
@@ -33,6 +35,7 @@ from ..avatar.motion_library import MOTION_IDS, active_part, build_clip
 from ..errors import InputError
 from ..rotations import continuous_sign, matrix_to_quaternion, quaternion_to_matrix, yaw_rotation
 from . import observed
+from .lineup import ALIGN_SECONDS, lined_up_start
 from .transitions import fill_holds, inertialise
 
 __all__ = ["Performance", "sample_clip", "library_clip", "bake_performance", "REST_FACING"]
@@ -97,7 +100,7 @@ def library_clip(segment):
 
 
 def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_clip, path=None,
-                     spread=None, camera_xy=(0.0, 0.0)):
+                     spread=None, camera_xy=(0.0, 0.0), stature=None):
     """The avatar performance for footage frames ``first_frame .. first_frame + n_frames - 1``.
 
     Parameters
@@ -116,6 +119,10 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
         The lower legs' spread per frame (:class:`~..footage.track.PersonTrack`), for cadence.
     camera_xy : (float, float)
         Where the camera stands on the floor: a matched view's azimuth is read from it.
+    stature : ndarray, shape (n_frames,), optional
+        The figure's height as a share of a standing person's (:func:`.observed.stature`):
+        a one-shot clip starts where its own height changes the same way
+        (:func:`.lineup.lined_up_start`).
 
     Returns
     -------
@@ -124,7 +131,7 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
     if n_frames < 1:
         raise InputError(f"cannot bake a performance of {n_frames} frames")
     fps = float(fps)
-    state = _Bake(n_frames, fps, path, spread, np.asarray(camera_xy, dtype=np.float64))
+    state = _Bake(n_frames, fps, path, spread, np.asarray(camera_xy, dtype=np.float64), stature)
     pieces = []
     for seg in segments:
         a, b = max(seg.start_frame - first_frame, 0), min(seg.end_frame - first_frame, n_frames - 1)
@@ -176,10 +183,11 @@ def _spill(pieces, i):
 class _Bake:
     """The performance being filled segment by segment (frames not yet keyed are NaN)."""
 
-    def __init__(self, n, fps, path, spread, camera_xy):
+    def __init__(self, n, fps, path, spread, camera_xy, stature=None):
         from ..avatar import rig
 
         self.fps, self.camera_xy = fps, camera_xy
+        self.stature = None if stature is None else np.asarray(stature, dtype=np.float64)
         self.path = None if path is None else np.asarray(path, dtype=np.float64)
         # The heading along the whole path, read once (each gait segment takes its share).
         self.travel = None if path is None else observed.heading(self.path, fps)
@@ -229,21 +237,35 @@ class _Bake:
         self._put(a, b, deltas, _turned(sway, facing) + floor, root[:, 2], facing)
 
     def one_shot(self, clip, a, b, seg, spill):
-        """A clip's moving part from frame a at (about) its natural speed, then its end pose;
-        it may play on to frame ``spill`` (the end of the held stretch after it)."""
-        n = b - a + 1
+        """A clip's moving part at (about) its natural speed, then its end pose; it starts
+        where the figure's height changes as the clip's does (near frame a) and may play
+        on to frame ``spill`` (the end of the held stretch after it)."""
         natural = (clip.n_frames - 1) / clip.fps * self.fps + 1   # footage frames it takes
-        rate = float(np.clip(natural / n, *ONE_SHOT_RATES)) if n > 1 else 1.0
+        rate = float(np.clip(natural / (b - a + 1), *ONE_SHOT_RATES)) if b > a else 1.0
         step = rate * clip.fps / self.fps                          # clip frames a frame
-        n = min(max(n, int(np.ceil((clip.n_frames - 1) / step)) + 1), spill - a + 1)
-        b = a + n - 1
-        self.played = b
+        reach = int(round(ALIGN_SECONDS * self.fps))
+        start = lined_up_start(clip, step, self.stature, a, max(a - reach, self.played + 1),
+                               min(a + reach, b), self.fps)
+        first = min(a, start)
+        n = min(max(b - start + 1, int(np.ceil((clip.n_frames - 1) / step)) + 1),
+                spill - start + 1)
+        last = start + n - 1
+        self.played = last
         self._timed(seg, rate, "natural", None)
-        deltas, root = sample_clip(clip, np.arange(n) * step)
-        where = self.path[a] if self.path is not None else self.where
-        facing = np.full(n, self._view_facing(seg, where))
+        # Frames before a later start hold the clip's first pose.
+        deltas, root = sample_clip(clip, np.r_[np.zeros(start - first), np.arange(n) * step])
+        where = self.path[first] if self.path is not None else self.where
+        facing = np.full(last - first + 1, self._view_facing(seg, where))
         moved = _turned(root[:, :2] - root[0, :2], facing)
-        self._put(a, b, deltas, moved + where, root[:, 2], facing)
+        self._clear(first, last)
+        self._put(first, last, deltas, moved + where, root[:, 2], facing)
+
+    def _clear(self, first, last):
+        """Forget holds and boundaries an earlier piece left inside frames first..last (a
+        one-shot moved earlier plays over them)."""
+        self.holds = [(h0, min(h1, first - 1), still) for h0, h1, still in self.holds
+                      if h0 < first]
+        self.boundaries = [f for f in self.boundaries if not first <= f <= last]
 
     def _timed(self, seg, rate, source, steps_per_second):
         self.timing.append({"motion": seg.motion, "first": seg.start_frame,
