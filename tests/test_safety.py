@@ -320,4 +320,13 @@ def test_labels_and_names_are_checked(db, footage, tmp_path, capsys):
                              "video={0}"]) == (
         "--columns: the format of 'video', '{0}', must name columns in braces, like {video}; "
         "got {0}")
+    assert error_of(capsys, ["add-footage", "--db", db, "--csv", tmp_path]) == \
+        f"{tmp_path}: is a folder, not a CSV file"
+    blank = tmp_path / "blank.csv"
+    blank.write_text("video,motion,start,end\n,walk,1,20\n")
+    assert error_of(capsys, ["add-footage", "--db", db, "--csv", blank]) == "row 2: no video named"
+    fifo = tmp_path / "pipe.sqlite"
+    os.mkfifo(fifo)
+    assert error_of(capsys, ["info", fifo]) == \
+        f"{fifo}: not a regular file, not a motion database file"
     assert digest(db) == before

@@ -33,8 +33,10 @@ def check_database_file(path):
     """Raise :class:`DatabaseError` unless ``path`` is a readable SQLite file."""
     if path.is_dir():
         raise DatabaseError(f"{path}: is a folder, not a motion database file")
-    if not path.is_file():
+    if not path.exists():
         raise DatabaseError(f"{path}: no such motion database file")
+    if not path.is_file():
+        raise DatabaseError(f"{path}: not a regular file, not a motion database file")
     try:
         with open(path, "rb") as fh:
             head = fh.read(len(_SQLITE_MAGIC))
