@@ -130,62 +130,91 @@ def print_take_totals(rows):
 
 
 RIGS = (("quaternius/modular_men_Casual.glb", "unity_quaternius"),
-        ("quaternius/modular_men_Suit.glb", "unity_quaternius"), ("CesiumMan.glb", "cesium_man"))
+        ("quaternius/modular_men_Suit.glb", "unity_quaternius"), ("CesiumMan.glb", "cesium_man"),
+        ("bundled avatar", "eigenmotion"), ("bundled avatar, Mixamo names", "mixamo"))
 AVATARS = ROOT.parent / "shared" / "data" / "avatars"
+
+
+def _open_rig(name, preset):
+    """The rig ``name`` opened in a fresh file: a glTF test character, or the bundled
+    avatar (its bones renamed to Mixamo's for the Mixamo preset; Blender renames the
+    skin's vertex groups with them). None when the file is not there."""
+    import bpy
+
+    from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS
+    from tools.avatar_footage import open_avatar
+
+    if name.startswith("bundled avatar"):
+        arm, _ = open_avatar("average")
+        if preset == "mixamo":
+            for bone in arm.data.bones:
+                bone.name = TARGET_MAPS["mixamo"].get(bone.name, bone.name)
+        return arm
+    if not (AVATARS / name).is_file():
+        print(f"rig not found at {AVATARS / name}: skipped")
+        return None
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    bpy.ops.import_scene.gltf(filepath=str(AVATARS / name))
+    return next(o for o in bpy.data.objects if o.type == "ARMATURE")
 
 
 def feet_rows(performances):
     """Per rig, with the feet pinned and without: the share of the hips' travel over the
-    floor that the standing foot's sole slips (over the stances' inner frames), and how far
-    the soles go under the floor (the lowest sole point, worst frame)."""
-    import bpy
-
+    floor that the standing foot's sole slips (over the stances' inner frames), how far the
+    soles go under the floor (the lowest sole point, worst frame), and how far the standing
+    sole is off the floor (95th percentile over the stances' inner frames, either way)."""
     from eigenmotion.addon.services.keying import target_skeleton
-    from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS, soles_of, target_joints, transfer
-    from eigenmotion.core.transfer.foot_lock import stance_slip, stances
+    from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS
 
     rows = []
-    for path, preset in RIGS:
-        if not (AVATARS / path).is_file():
-            print(f"rig not found at {AVATARS / path}: skipped")
+    for name, preset in RIGS:
+        arm = _open_rig(name, preset)
+        if arm is None:
             continue
-        bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
-        bpy.ops.import_scene.gltf(filepath=str(AVATARS / path))
-        arm = next(o for o in bpy.data.objects if o.type == "ARMATURE")
         mapping = TARGET_MAPS[preset]
         skeleton = target_skeleton(arm, mapping)[0]
-        index = {n: i for i, n in enumerate(skeleton.names)}
-        mapped = {a: index[t] for a, t in mapping.items() if t in index}
-        floor_z = min(float(p[:, 2].min()) for _, p in skeleton.soles)
         for lock in (False, True):
-            slipped = travelled = 0.0
-            frames = 0
-            under = 0.0
-            for perf in performances:
-                rot, offset = transfer(perf.deltas, perf.root, skeleton, mapping, facing=perf.facing,
-                                       floor=perf.root[:, :2] - perf.root[0, :2], lock_feet=lock)
-                joints = target_joints(skeleton, rot, offset, mapped["Hips"])
-                hips = joints[:, mapped["Hips"], :2]
-                for side, spans in stances(perf.deltas, perf.root).items():
-                    sole = soles_of(skeleton, mapped)(side, rot, joints)
-                    metres, counted = stance_slip(sole, spans)
-                    slipped += metres
-                    frames += counted
-                    travelled += sum(np.linalg.norm(np.diff(hips[a + 3:b - 2], axis=0), axis=1).sum()
-                                     for a, b in spans if b - a > 6)
-                    under = max(under, floor_z - float(sole[..., 2].min()))
-            rows.append((path.split("/")[-1], lock, slipped / max(travelled, 1e-9), under,
-                         100 * slipped / max(frames, 1)))
+            rows.append((name.split("/")[-1], lock, *_feet_of(skeleton, mapping, performances,
+                                                              lock)))
     return rows
+
+
+def _feet_of(skeleton, mapping, performances, lock):
+    """(slip share of travel, depth under the floor m, skate cm/frame, stance off floor m)."""
+    from eigenmotion.core.transfer.avatar_to_character import soles_of, target_joints, transfer
+    from eigenmotion.core.transfer.foot_lock import stance_slip, stances
+
+    index = {n: i for i, n in enumerate(skeleton.names)}
+    mapped = {a: index[t] for a, t in mapping.items() if t in index}
+    floor_z = min(float(p[:, 2].min()) for _, p in skeleton.soles)
+    slipped = travelled = under = 0.0
+    frames, off = 0, []
+    for perf in performances:
+        rot, offset = transfer(perf.deltas, perf.root, skeleton, mapping, facing=perf.facing,
+                               floor=perf.root[:, :2] - perf.root[0, :2], lock_feet=lock)
+        joints = target_joints(skeleton, rot, offset, mapped["Hips"])
+        hips = joints[:, mapped["Hips"], :2]
+        for side, spans in stances(perf.deltas, perf.root).items():
+            sole = soles_of(skeleton, mapped)(side, rot, joints)
+            metres, counted = stance_slip(sole, spans)
+            slipped += metres
+            frames += counted
+            travelled += sum(np.linalg.norm(np.diff(hips[a + 3:b - 2], axis=0), axis=1).sum()
+                             for a, b in spans if b - a > 6)
+            under = max(under, floor_z - float(sole[..., 2].min()))
+            off += [abs(float(sole[f, :, 2].min()) - floor_z)
+                    for a, b in spans if b - a > 6 for f in range(a + 3, b - 2)]
+    return (slipped / max(travelled, 1e-9), under, 100 * slipped / max(frames, 1),
+            float(np.percentile(off, 95)) if off else float("nan"))
 
 
 def print_feet(rows):
     print()
-    print(f"{'rig':<26} {'feet':<8} {'slip/travel':>11} {'skate cm/frame':>14} "
-          f"{'soles under floor':>17}")
-    for rig_name, lock, share, under, skate in rows:
-        print(f"{rig_name:<26} {'pinned' if lock else 'free':<8} {share:11.1%} {skate:14.2f} "
-              f"{under * 100:14.1f} cm")
+    print(f"{'rig':<30} {'feet':<8} {'slip/travel':>11} {'skate cm/frame':>14} "
+          f"{'soles under floor':>17} {'stance sole off floor p95':>25}")
+    for rig_name, lock, share, under, skate, off in rows:
+        print(f"{rig_name:<30} {'pinned' if lock else 'free':<8} {share:11.1%} {skate:14.2f} "
+              f"{under * 100:14.1f} cm {off * 100:22.1f} cm")
 
 
 def run_le2i(db):
