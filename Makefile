@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-keyed bench-long-take default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-keyed bench-long-take bench-shards default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
 
 setup: $(STAMP)
 
@@ -56,7 +56,7 @@ demo: setup
 BENCH_OUT := build/bench
 BENCH_LOG := grep --line-buffered -Ev '^([0-9]{2}:[0-9]{2}\.[0-9]{3} |EGL Error)' | tee
 
-bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-keyed bench-long-take
+bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-keyed bench-long-take bench-shards
 	$(PY) -m tools.paste_bench
 
 bench-index: setup
@@ -111,6 +111,11 @@ bench-keyed: default-db
 bench-long-take: setup
 	@mkdir -p $(BENCH_OUT)
 	set -o pipefail; $(PY) -u -m bench.long_take 2>&1 | $(BENCH_LOG) $(BENCH_OUT)/long-take.txt
+
+# The default library built whole, then as 2 shards at once and merged (issue 18); a minute.
+bench-shards: setup
+	@mkdir -p $(BENCH_OUT)
+	set -o pipefail; $(PY) -u -m bench.shards 2>&1 | $(BENCH_LOG) $(BENCH_OUT)/shards.txt
 
 # Regenerate the bundled avatar .blend, then the contact sheet from it.
 assets: setup

@@ -44,7 +44,7 @@ def build_options(args):
         n_azimuths=args.azimuths, elevations=args.elevations, distance=args.distance,
         lens=args.lens, resolution=args.resolution, template=template,
         n_components=components, n_digits=args.digits, n_sections=args.sections,
-        threshold=args.threshold, force=args.force, wait=args.wait)
+        threshold=args.threshold, force=args.force, wait=args.wait, shard=args.shard)
 
 
 def _cmd_build(args):
@@ -63,9 +63,20 @@ def _cmd_build(args):
         shown.append(step.message)
         print(f"[{step.done:>4.0f}/{step.total:.0f}] {step.message}", flush=True)
 
-    report = build(build_options(args), progress=None if args.quiet else show)
-    print(f"wrote {report.path}: {report.entries} entries, {len(report.motions)} motions, "
+    options = build_options(args)
+    report = build(options, progress=None if args.quiet else show)
+    what = f"shard {options.shard[0]}/{options.shard[1]} " if options.shard[1] > 1 else ""
+    print(f"wrote {what}{report.path}: {report.entries} entries, {len(report.motions)} motions, "
           f"{report.views} views, {report.silhouettes} silhouettes in {report.seconds:.1f} s")
+    return 0
+
+
+def _cmd_merge(args):
+    from .core.method.build import merge_shard_files
+
+    db = merge_shard_files(args.shards, args.out, force=args.force, wait=args.wait)
+    print(f"wrote {args.out}: {len(db)} entries, {len(db.motions)} motions from "
+          f"{len(args.shards)} shards")
     return 0
 
 
@@ -210,6 +221,9 @@ def _add_build(sub):
                         "motion on the ring (nearest other view of the same motion, 95 %% "
                         "accepted), "
                         "'none' accepts every nearest motion, or a distance")
+    b.add_argument("--shard", type=cli_args.shard, default=(0, 1), metavar="I/N",
+                   help="film only this machine's share of the build (work items I mod N) into "
+                        "a shard file --out; `merge` makes the database of all N")
     b.add_argument("--force", action="store_true",
                    help="replace --out even when it holds footage takes (they are lost)")
     _add_wait(b)
@@ -264,6 +278,18 @@ def _add_entries(sub):
     r.set_defaults(func=_cmd_remove_footage)
 
 
+def _add_merge(sub):
+    """``merge``: the database of a sharded build."""
+    m = sub.add_parser("merge", help="merge the shard files of a build (build --shard I/N) into "
+                       "the database a one-machine build makes", formatter_class=cli_args.HelpFormatter)
+    m.add_argument("shards", nargs="+", metavar="SHARD", help="every shard file of one build")
+    m.add_argument("--out", required=True, help="motion database file to write (.sqlite)")
+    m.add_argument("--force", action="store_true",
+                   help="replace --out even when it holds footage takes (they are lost)")
+    _add_wait(m)
+    m.set_defaults(func=_cmd_merge)
+
+
 def _add_demo(sub):
     """``demo``: the core pipeline on generated data."""
     demo = sub.add_parser("demo", help="run the core pipeline end to end on generated data")
@@ -278,8 +304,8 @@ def build_parser():
         prog="eigenmotion",
         description="Markerless motion capture from one video (JP 2008-165580 method).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for add in (_add_info, _add_build, cli_capture.add_capture, _add_add_footage, _add_entries,
-                _add_demo):
+    for add in (_add_info, _add_build, _add_merge, cli_capture.add_capture, _add_add_footage,
+                _add_entries, _add_demo):
         add(sub)
     return parser
 

@@ -10,7 +10,7 @@ import math
 from .core.errors import InputError
 
 __all__ = ["HelpFormatter", "shown", "floats", "threshold", "distance", "frame_index", "seconds",
-           "names", "frames", "number_or", "column_pair"]
+           "names", "frames", "number_or", "column_pair", "shard"]
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -74,6 +74,16 @@ def seconds(text):
     value = _number(text, float, "seconds")
     _refuse_unless(0 <= value < math.inf, f"expected 0 or more seconds, got {text}")
     return value
+
+
+def shard(text):
+    """``build --shard``: I/N."""
+    from .core.method.shards import parse_shard
+
+    try:
+        return parse_shard(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def names(text):

@@ -26,6 +26,7 @@ from ...core.avatar import rig
 from ...core.errors import InputError
 from ...core.jobs import Progress, drive
 from ...core.method.build import BuildOptions, ClipDatabaseBuilder
+from ...core.method.shards import write_shard
 from ...core.render.camera import fit_distance, project_many
 from ...core.render.raster import ClosedMeshRasteriser, rasterise_views
 from ...core.writer_lock import iter_writer_lock
@@ -317,28 +318,58 @@ def iter_build(options):
         cameras, views = _fit_ring(options, arm, meshes, clips)
         builder = ClipDatabaseBuilder(template, views, options.n_components, options.n_digits,
                                       options.n_sections, options.threshold)
-        size = (options.resolution, options.resolution)
-        count, done = 0, 0
+        count = yield from _film_work(options, arm, (meshes, rasterisers), library, clips,
+                                      cameras, builder)
+        if options.shard[1] > 1:
+            shard = builder.shard({**options.fingerprint(), "views": [list(v) for v in views]},
+                                  *options.shard, [[v, c, action.name]
+                                                   for v in range(len(options.variants))
+                                                   for c, (_, action) in enumerate(clips)])
+            path = write_shard(output, shard)
+            return BuildReport(path, len(shard.entries), tuple(sorted({e.motion for e in
+                                                                       shard.entries})),
+                               len(cameras), time.perf_counter() - t0, count)
         total = len(options.variants) * len(clips) * len(cameras)
-        for variant in options.variants:
-            _set_variant(meshes, variant)
-            for motion_id, action in clips:
-                yield Progress(done, total, f"{motion_id} ({variant}), {len(cameras)} views")
-                silhouettes = _film(arm, meshes, rasterisers, cameras, action, size)
-                count += silhouettes.shape[0] * silhouettes.shape[1]
-                fps = float(action["eigenmotion"]["fps"]) if action.get("eigenmotion") else \
-                    scene.render.fps / scene.render.fps_base
-                # Appended library actions may be renamed ("EM_walk.001"); record the real name.
-                source_name = avatar.ACTION_PREFIX + action["eigenmotion"]["id"] \
-                    if action in library else action.name
-                builder.add_clip(silhouettes, motion_id, source_name, _frames(action).start, fps,
-                                 name=action.name)
-                done += len(cameras)
         yield Progress(total, total, "fitting the eigenspace and the B-tree")
         db = builder.fit()
         path = db.save(output)
         return BuildReport(path, len(db.entries), tuple(db.motions), len(cameras),
                            time.perf_counter() - t0, count)
+
+
+def _film_work(options, arm, bodies, library, clips, cameras, builder):
+    """Film every (body variant, clip, ring camera) work item of this machine's shard into
+    ``builder`` (all of them without sharding); a job step, returns the silhouettes made.
+
+    Work item k = (variant × clips + clip) × cameras + camera is this shard's when
+    k mod N = I: every machine films a share of every clip, and items are spread evenly."""
+    scene = bpy.context.scene
+    meshes, rasterisers = bodies
+    index, n_shards = options.shard
+    size = (options.resolution, options.resolution)
+    count, done = 0, 0
+    total = len(options.variants) * len(clips) * len(cameras)
+    for v, variant in enumerate(options.variants):
+        _set_variant(meshes, variant)
+        for c, (motion_id, action) in enumerate(clips):
+            first = (v * len(clips) + c) * len(cameras)
+            mine = [j for j in range(len(cameras)) if (first + j) % n_shards == index]
+            yield Progress(done, total, f"{motion_id} ({variant}), {len(mine)} views")
+            done += len(cameras)
+            if not mine:
+                continue
+            silhouettes = _film(arm, meshes, rasterisers, [cameras[j] for j in mine], action,
+                                size)
+            count += silhouettes.shape[0] * silhouettes.shape[1]
+            fps = float(action["eigenmotion"]["fps"]) if action.get("eigenmotion") else \
+                scene.render.fps / scene.render.fps_base
+            # Appended library actions may be renamed ("EM_walk.001"); record the real name.
+            source_name = avatar.ACTION_PREFIX + action["eigenmotion"]["id"] \
+                if action in library else action.name
+            builder.add_clip(silhouettes, motion_id, source_name, _frames(action).start, fps,
+                             name=action.name, key=(v, c),
+                             view_ids=None if n_shards == 1 else mine)
+    return count
 
 
 def build(options, progress=None, should_cancel=None):

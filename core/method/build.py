@@ -8,7 +8,8 @@ calibrated on the ring. A camera that sees no motion (a wave seen edge-on)
 contributes no entry; a clip no camera sees move is an error.
 """
 
-from dataclasses import dataclass, field
+import json
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -19,6 +20,7 @@ from ..writer_lock import DEFAULT_WAIT
 from .database import Entry, build_database
 from .database_file import MOTION_DATABASE, footage_takes
 from .matcher import view_threshold, view_thresholds
+from .shards import SHARD_FILE
 from .template import MotionTemplate
 
 __all__ = ["BuildOptions", "ClipDatabaseBuilder"]
@@ -53,6 +55,14 @@ class BuildOptions:
     threshold: object = "views"         # "views": calibrated on the ring, per motion; None; a float
     force: bool = False                 # replace a database that holds footage takes
     wait: float = DEFAULT_WAIT          # seconds to wait for another writer of the output
+    shard: tuple = (0, 1)               # (I, N): film work items I mod N into a shard file
+
+    def fingerprint(self):
+        """What shards of one build must share (:mod:`.shards`): every option but where the
+        output goes and how it is written."""
+        keep = {k: v for k, v in asdict(self).items()
+                if k not in ("output", "force", "wait", "shard")}
+        return json.loads(json.dumps(keep))     # tuples as lists: as a shard file holds them
 
     def validated(self):
         """The options' MotionTemplate, after checking what needs no scene.
@@ -69,6 +79,9 @@ class BuildOptions:
                 isinstance(self.threshold, (int, float)) and self.threshold > 0):
             raise InputError(f"threshold must be 'views', None or a positive distance, "
                              f"got {self.threshold!r}")
+        index, count = self.shard
+        if not (isinstance(index, int) and isinstance(count, int) and 0 <= index < count):
+            raise InputError(f"shard {self.shard!r}: give (I, N) with 0 <= I < N")
         return template
 
     def checked_output(self, inputs=()):
@@ -78,6 +91,8 @@ class BuildOptions:
         Run again under the output's writer lock: a database that holds footage takes
         (or is too damaged to tell) is replaced only with ``force``.
         """
+        if self.shard[1] > 1:
+            return check_output(self.output, "the build shard", SHARD_FILE, inputs)
         target = check_output(self.output, "the database", MOTION_DATABASE, inputs)
         if target.exists() and not self.force:
             takes = footage_takes(target)
@@ -118,8 +133,10 @@ class ClipDatabaseBuilder:
         self.threshold = threshold
         self.templates_ = []
         self.entries_ = []
+        self.work_ = []
 
-    def add_clip(self, silhouettes, motion, action, frame_start, fps, name=None):
+    def add_clip(self, silhouettes, motion, action, frame_start, fps, name=None, key=(0, 0),
+                 view_ids=None):
         """Add one clip filmed by every ring camera.
 
         Parameters
@@ -134,6 +151,12 @@ class ClipDatabaseBuilder:
         fps : float
         name : str, optional
             How error messages name the clip (default: ``action``).
+        key : (int, int)
+            (body variant, clip) numbers of this clip in the build: each entry's work item
+            is ``(*key, view)`` (what a shard merge orders by).
+        view_ids : sequence of int, optional
+            The ring cameras ``silhouettes`` holds (a shard's share); default all. A
+            shard's clip may then add nothing (the merge checks that some camera saw it).
 
         Returns
         -------
@@ -141,23 +164,35 @@ class ClipDatabaseBuilder:
             Entries added (views that saw the motion move).
         """
         name = action if name is None else name
-        if silhouettes.ndim != 4 or silhouettes.shape[1] != len(self.views):
+        ids = list(range(len(self.views))) if view_ids is None else list(view_ids)
+        if silhouettes.ndim != 4 or silhouettes.shape[1] != len(ids):
             raise InputError(f"action {name!r}: silhouettes of shape {silhouettes.shape}, "
-                             f"expected (frames, {len(self.views)} views, height, width)")
+                             f"expected (frames, {len(ids)} views, height, width)")
         frame_end = frame_start + silhouettes.shape[0] - 1
         moved = 0
-        for v, (az, el) in enumerate(self.views):
+        for k, v in enumerate(ids):
+            az, el = self.views[v]
             try:
-                self.templates_.append(self.template.transform(silhouettes[:, v]))
+                self.templates_.append(self.template.transform(silhouettes[:, k]))
             except StillMotionError:
                 continue  # the motion is not visible from this camera
             except InputError as exc:
                 raise InputError(f"action {name!r}: {exc}") from exc
             self.entries_.append(Entry(motion, action, frame_start, frame_end, float(fps), az, el))
+            self.work_.append((*key, v))
             moved += 1
-        if moved == 0:
+        if moved == 0 and view_ids is None:
             raise InputError(f"action {name!r} does not move: no camera sees any motion")
         return moved
+
+    def shard(self, options, index, count, clips):
+        """The :class:`~.shards.Shard` of what was added (this machine's share of a build)."""
+        from .shards import Shard
+
+        n = self.template.n_features
+        templates = np.stack(self.templates_) if self.templates_ else np.empty((0, n), np.float32)
+        return Shard(options, index, count, clips, self.work_, self.entries_,
+                     templates.astype(np.float32))
 
     def fit(self):
         """The database of every clip added (in memory; ``save`` writes it)."""
@@ -172,3 +207,37 @@ class ClipDatabaseBuilder:
         elif self.threshold is not None:
             db.threshold = float(self.threshold)
         return db
+
+
+def merge_shard_files(paths, output, force=False, wait=DEFAULT_WAIT, inputs=()):
+    """Merge the shard files of one build into the database ``output`` (:mod:`.shards`).
+
+    The output is refused as :meth:`BuildOptions.checked_output` refuses a build's, before
+    the shards are read; its writer lock is held while it is written.
+
+    Returns
+    -------
+    MotionDatabase
+        The saved database, the one a one-machine build with the same options makes.
+    """
+    from ..writer_lock import writer_lock
+    from .shards import merge_shards, read_shard
+
+    paths = [str(p) for p in paths]
+    if not paths:
+        raise InputError("merge needs the shard files of a build")
+    sources = [("build shard", p) for p in paths] + list(inputs)
+    target = BuildOptions(output=output, force=force).checked_output(sources)
+    shards = [read_shard(p) for p in paths]
+    options = dict(shards[0].options)
+    views = options.pop("views")
+    build = BuildOptions(output=str(target), force=force, wait=wait,
+                         **{k: tuple(v) if isinstance(v, list) else v for k, v in options.items()})
+    builder = ClipDatabaseBuilder(build.validated(), views, build.n_components, build.n_digits,
+                                  build.n_sections, build.threshold)
+    db = merge_shards(shards, builder)
+    with writer_lock(target, wait):
+        build.checked_output(sources)     # again, under the lock
+        db.save(target)
+    db.path = str(target)
+    return db
