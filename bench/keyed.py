@@ -18,15 +18,18 @@ one frame to the next (a pop shows as one far above the truth's own),
 the largest such turn in the truth itself, and the keyed speed and cadence
 the old keying gave (the library clip stretched over the segment).
 
-**Feet.** The keyed performances of those takes, retargeted onto two
-characters of ``../shared/data/avatars`` (a Quaternius man and CesiumMan,
-soles from their own skin), with the standing foot pinned and without: how
-much of the hips' travel over the floor the standing sole slips, and how far
-the soles go under the floor.
+**Feet.** The keyed performances of those takes, retargeted onto the
+characters of ``../shared/data/avatars`` (two Quaternius men and CesiumMan)
+and the bundled avatar (also with Mixamo's bone names), soles from their own
+skin, with the standing foot pinned and without: how much of the hips'
+travel over the floor the standing sole slips, how far the soles go under
+the floor, and how far the standing sole is off it.
 
-**Le2i.** When a labelled fall is keyed as falling (the keyed hips first
-10 cm under standing, within 3 s of the labelled start), against that start:
-the median of the error in seconds. And, without truth: every Le2i video is
+**Fall onset.** Scripted takes: frames from the script's hips coming 10 cm
+down from where they were when its fall started to the keyed fall's. Le2i:
+when a labelled fall is keyed as falling (a fall clip starting within 3 s of
+the labelled start; its hips 10 cm down from where they were then), against
+that start: the median of the error in seconds. And, without truth: every Le2i video is
 captured and keyed the same way. All videos of a room share one camera, so the spread of the fitted camera
 height and tilt across them says how reliable the fit is; and the keyed
 walking speed and cadence (medians and quartiles over the gait segments of
@@ -240,18 +243,26 @@ def run_le2i(db):
                 speeds.append((b - a, step.sum() / ((b - a) / fps)))
         onset = None
         if row["label"] == "fall":
-            # When the keyed hips are first 10 cm under standing, within 3 s of the labelled
-            # start (1-based in the labels), against that start, in seconds.
-            start = int(row["fall_start_frame"]) - 1
-            near = np.arange(max(0, start - int(3 * fps)), min(len(perf.root), start + int(3 * fps)))
-            low = near[perf.root[near, 2] < -DROP]
-            onset = (int(low[0]) - start) / fps if low.size else None
+            onset = _le2i_onset(perf, int(row["fall_start_frame"]) - 1, fps)
         out.append({"room": row["room"], "camera": followed.camera, "speeds": speeds,
                     "fall": row["label"] == "fall", "fall_onset": onset,
                     "cadences": [(t["last"] - t["first"], t["steps_per_second"], t["cadence"])
                                  for t in gaits], "old": old_keying(segments, fps),
                     "pop": turns(perf.deltas)})
     return out
+
+
+def _le2i_onset(perf, start, fps):
+    """Seconds from the labelled fall start (0-based) to the keyed hips coming :data:`DROP`
+    down from where they were when a keyed fall clip started within 3 s of it (None
+    without one): a gait keyed before it (hips lower in a run) is not counted."""
+    for t in perf.timing:
+        if t["motion"] == "fall" and abs(t["start"] - start) <= 3 * fps:
+            z = perf.root[t["start"]:, 2]
+            low = np.flatnonzero(z < z[0] - DROP)
+            if low.size:
+                return (t["start"] + int(low[0]) - start) / fps
+    return None
 
 
 def _onsets(rs):

@@ -50,12 +50,19 @@ DROP = 0.1   # metres the hips come down by when a fall has begun
 
 
 def keyed_drop(perf, true):
-    """Frames from the scripted hips' first drop of :data:`DROP` to the keyed hips' (None
-    when they never drop that far): the keyed fall's onset error."""
-    def first_low(root):
-        low = np.flatnonzero(root[:, 2] < -DROP)
-        return int(low[0]) if low.size else None
-    keyed, scripted = first_low(perf.root), first_low(true.root)
+    """Frames from the scripted fall's hips coming :data:`DROP` down (from where they were
+    when its clip started) to the keyed fall's (None without a keyed fall): the keyed
+    fall's onset error. Counted from each fall clip's own start, so a gait whose hips sit
+    lower (a run) before it is not taken for the fall."""
+    def drop(performance):
+        falls = [t for t in performance.timing if t["motion"] == "fall"]
+        if not falls:
+            return None
+        start = falls[0]["start"]
+        z = performance.root[start:, 2]
+        low = np.flatnonzero(z < z[0] - DROP)
+        return start + int(low[0]) if low.size else None
+    keyed, scripted = drop(perf), drop(true)
     return None if keyed is None or scripted is None else keyed - scripted
 
 

@@ -68,7 +68,9 @@ class Performance:
         Per keyed segment: ``motion``, ``rate`` (the clip's speed against its own),
         ``steps_per_second`` (a gait's cadence, else None) and ``cadence`` (where
         the rate came from: "footage" steps, the "stride" at the footage's
-        speed, the "clip" itself, or "natural" for a one-shot motion).
+        speed, the "clip" itself, or "natural" for a one-shot motion); ``first``
+        and ``last``, the segment's footage frames, and ``start``, the footage
+        frame its clip starts on (a one-shot lined up with the footage, :mod:`.lineup`).
     """
 
     deltas: np.ndarray
@@ -222,7 +224,7 @@ class _Bake:
             rate, source = speed / (np.linalg.norm(travel) / duration), "stride"
         rate = float(np.clip(rate if rate is not None else 1.0, *CYCLE_RATES))
         self._timed(seg, rate, source,
-                    rate * clip.spec.steps / duration if clip.spec.steps else None)
+                    rate * clip.spec.steps / duration if clip.spec.steps else None, 0)
         phase = (np.arange(n) * rate * clip.fps / self.fps) % (clip.n_frames - 1)
         deltas, root = sample_clip(clip, phase)
         # The sway about the clip's straight-line travel; the travel itself is the footage's.
@@ -251,7 +253,7 @@ class _Bake:
                 spill - start + 1)
         last = start + n - 1
         self.played = last
-        self._timed(seg, rate, "natural", None)
+        self._timed(seg, rate, "natural", None, start - a)
         # Frames before a later start hold the clip's first pose.
         deltas, root = sample_clip(clip, np.r_[np.zeros(start - first), np.arange(n) * step])
         where = self.path[first] if self.path is not None else self.where
@@ -267,8 +269,9 @@ class _Bake:
                       if h0 < first]
         self.boundaries = [f for f in self.boundaries if not first <= f <= last]
 
-    def _timed(self, seg, rate, source, steps_per_second):
+    def _timed(self, seg, rate, source, steps_per_second, moved):
         self.timing.append({"motion": seg.motion, "first": seg.start_frame,
+                            "start": int(seg.start_frame + moved),
                             "last": seg.end_frame, "rate": rate, "cadence": source,
                             "steps_per_second": steps_per_second})
 
