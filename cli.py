@@ -64,11 +64,45 @@ def _cmd_build(args):
         print(f"[{step.done:>4.0f}/{step.total:.0f}] {step.message}", flush=True)
 
     options = build_options(args)
+    if args.ray is not None:
+        return _build_on_ray(args, options)
     report = build(options, progress=None if args.quiet else show)
     what = f"shard {options.shard[0]}/{options.shard[1]} " if options.shard[1] > 1 else ""
     print(f"wrote {what}{report.path}: {report.entries} entries, {len(report.motions)} motions, "
           f"{report.views} views, {report.silhouettes} silhouettes in {report.seconds:.1f} s")
     return 0
+
+
+def _build_on_ray(args, options):
+    from .ray_jobs import build_on_ray
+
+    if options.shard[1] > 1:
+        raise InputError("--ray runs every shard itself: give --shards N, not --shard")
+    # Every option but where the result goes, as each shard is filmed with it.
+    argv = _without(args.raw_argv, valued={"--out", "--shards", "--wait"},
+                    optional={"--ray"}, flags={"--force", "--quiet"})
+    db = build_on_ray(argv, args.out, address=args.ray or None, shards=args.shards,
+                      force=args.force, wait=args.wait,
+                      progress=(lambda m: None) if args.quiet else print)
+    print(f"wrote {args.out}: {len(db)} entries, {len(db.motions)} motions (Ray)")
+    return 0
+
+
+def _without(argv, valued, optional, flags):
+    """``argv`` without the options named (and their values: one for ``valued``, one
+    unless the next word is an option for ``optional``, none for ``flags``)."""
+    out, i = [], 0
+    while i < len(argv):
+        word = argv[i]
+        name, has_value = word.split("=", 1)[0], "=" in word
+        i += 1
+        if name in valued and not has_value:
+            i += 1
+        elif name in optional and not has_value and i < len(argv) and not argv[i].startswith("-"):
+            i += 1
+        elif name not in valued | optional | flags:
+            out.append(word)
+    return out
 
 
 def _cmd_merge(args):
@@ -224,6 +258,11 @@ def _add_build(sub):
     b.add_argument("--shard", type=cli_args.shard, default=(0, 1), metavar="I/N",
                    help="film only this machine's share of the build (work items I mod N) into "
                         "a shard file --out; `merge` makes the database of all N")
+    b.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                   help="run the shards as tasks on a Ray cluster (ADDRESS, else RAY_ADDRESS, "
+                        "else a local one) and merge them into --out")
+    b.add_argument("--shards", type=int, default=0, metavar="N",
+                   help="with --ray: how many shards (0: the cluster's CPUs)")
     b.add_argument("--force", action="store_true",
                    help="replace --out even when it holds footage takes (they are lost)")
     _add_wait(b)
@@ -312,7 +351,9 @@ def build_parser():
 
 def main(argv=None):
     """Run one command; returns the process exit status (0 ok, 2 error)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
+    args.raw_argv = argv[1:] if argv and argv[0] == "build" else []
     try:
         return args.func(args)
     except EigenmotionError as exc:

@@ -1,5 +1,5 @@
 """A sharded build on one machine: the default library built whole, then as N shards run at
-once in processes of their own and merged (issue 18, part 1; the Ray runner is not built yet).
+once in processes of their own and merged, then the same on Ray's local cluster (issue 18).
 
 Each run is ``./eigenmotion build`` in a fresh process (Blender's start-up included, as a
 worker pays it); the merged database is checked to be the one-machine build's (entries,
@@ -34,6 +34,14 @@ def _wait(procs):
             raise SystemExit(f"a build failed: {err.strip().splitlines()[-1]}")
 
 
+def _same(one, path):
+    from eigenmotion.core import MotionDatabase
+
+    with MotionDatabase.load(path) as other:
+        return (one.entries == other.entries and one.motion_thresholds == other.motion_thresholds
+                and np.array_equal(one.coordinates(), other.coordinates()))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--shards", type=int, default=2)
@@ -54,10 +62,11 @@ def main(argv=None):
     _wait([_run("merge", *(work / f"s{i}.sqlite" for i in range(n)), "--out",
                 work / "merged.sqlite")])
     merged = time.perf_counter() - t0
-    with MotionDatabase.load(work / "one.sqlite") as a, \
-            MotionDatabase.load(work / "merged.sqlite") as b:
-        same = (a.entries == b.entries and np.array_equal(a.coordinates(), b.coordinates())
-                and a.motion_thresholds == b.motion_thresholds)
+    t0 = time.perf_counter()
+    _wait([_run("build", "--out", work / "ray.sqlite", "--ray", "--shards", n, "--quiet")])
+    on_ray = time.perf_counter() - t0
+    with MotionDatabase.load(work / "one.sqlite") as a:
+        same = all(_same(a, work / name) for name in ("merged.sqlite", "ray.sqlite"))
         entries = len(a)
     for path in work.iterdir():
         path.unlink()
@@ -68,7 +77,8 @@ def main(argv=None):
     print(f"{f'{n} shards at once, then merge':<34} {filmed + merged:8.1f} "
           f"{one / (filmed + merged):9.2f}")
     print(f"{'  (of which the merge)':<34} {merged:8.1f}")
-    print(f"merged database = one-process build (entries, coordinates, thresholds): "
+    print(f"{f'Ray, local cluster, {n} shards':<34} {on_ray:8.1f} {one / on_ray:9.2f}")
+    print(f"merged and Ray databases = one-process build (entries, coordinates, thresholds): "
           f"{'yes' if same else 'NO'}")
 
 

@@ -70,3 +70,19 @@ def test_shards_of_other_builds_or_missing_shards_are_refused(built, tmp_path, c
     with pytest.raises(SystemExit):
         cli.main(["build", "--out", out, "--shard", "3/3"])
     assert "shard 3/3: I must be 0 to N - 1" in capsys.readouterr().err
+
+
+def test_a_build_on_a_local_ray_cluster_is_the_one_machine_build(built, tmp_path, capsys):
+    """A real local Ray cluster (started and stopped by the build): two shards as Ray
+    tasks, each an `eigenmotion build --shard` process, merged."""
+    ray = pytest.importorskip("ray", reason="ray is in requirements.txt: pip install -r it")
+    out = tmp_path / "ray.sqlite"
+    assert cli.main(["build", "--out", str(out), *OPTIONS, "--ray", "--shards", "2"]) == 0
+    assert not ray.is_initialized()
+    with MotionDatabase.load(built / "one.sqlite") as one, MotionDatabase.load(out) as m:
+        assert m.entries == one.entries
+        np.testing.assert_array_equal(m.coordinates(), one.coordinates())
+        assert m.motion_thresholds == one.motion_thresholds
+    capsys.readouterr()
+    assert cli.main(["build", "--out", str(out), *OPTIONS, "--ray", "--shard", "0/2"]) == 2
+    assert "--ray runs every shard itself: give --shards N, not --shard" in capsys.readouterr().err
