@@ -343,8 +343,8 @@ def build_parser():
         prog="eigenmotion",
         description="Markerless motion capture from one video (JP 2008-165580 method).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for add in (_add_info, _add_build, _add_merge, cli_capture.add_capture, _add_add_footage,
-                _add_entries, _add_demo):
+    for add in (_add_info, _add_build, _add_merge, cli_capture.add_capture,
+                cli_capture.add_capture_batch, _add_add_footage, _add_entries, _add_demo):
         add(sub)
     return parser
 

@@ -11,7 +11,8 @@ from . import cli_args
 from .core.errors import InputError
 from .core.params import FollowParams
 
-__all__ = ["add_capture", "cmd_capture", "read_plate", "shown_warnings"]
+__all__ = ["add_capture", "cmd_capture", "add_capture_batch", "cmd_capture_batch", "read_plate",
+           "shown_warnings"]
 
 
 def shown_warnings(doc):
@@ -147,3 +148,48 @@ def read_plate(path):
     from .core.footage.video import read_plate
 
     return read_plate(path) if path else None
+
+
+def cmd_capture_batch(args):
+    from .core.footage.batch import batch_items, capture_item, is_finished, summary_table
+    from .core.method.database import MotionDatabase
+
+    items = batch_items(args.source, args.out)
+    say = (lambda message: None) if args.quiet else (lambda m: print(m, flush=True))
+    if args.ray is not None:
+        from .ray_jobs import capture_on_ray
+
+        MotionDatabase.load(args.db).close()              # a bad database is named first
+        todo = [i for i in items if not is_finished(i)]
+        done = dict(zip((i.video for i in todo), capture_on_ray(todo, args.db, args.ray or None,
+                                                               say)))
+        rows = [done.get(i.video) or capture_item(i, None) for i in items]   # the rest: skipped
+    else:
+        with MotionDatabase.load(args.db) as db:
+            rows = []
+            for item in items:
+                rows.append(capture_item(item, db))
+                say(f"{rows[-1]['status']}: {item.video}")
+    for line in summary_table(rows):
+        print(line)
+    failed = sum(r["status"] == "error" for r in rows)
+    if failed:
+        print(f"eigenmotion: error: {failed} of {len(rows)} videos failed (see the table)",
+              file=sys.stderr)
+        return 2
+    return 0
+
+
+def add_capture_batch(sub):
+    """``capture-batch``: a video archive, one JSON a video, resumable."""
+    b = sub.add_parser("capture-batch", help="capture every video of a folder or a CSV list "
+                       "into one JSON each (finished videos are skipped)",
+                       formatter_class=cli_args.HelpFormatter)
+    b.add_argument("source", metavar="FOLDER|LIST.csv",
+                   help="a folder of videos, or a CSV with a 'video' column (optional start, end)")
+    b.add_argument("--db", required=True, help="motion database (.sqlite)")
+    b.add_argument("--out", required=True, help="folder for the JSON files (VIDEO_NAME.json)")
+    b.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                   help="a video a Ray task (ADDRESS, else RAY_ADDRESS, else a local cluster)")
+    b.add_argument("--quiet", action="store_true", help="no line per video")
+    b.set_defaults(func=cmd_capture_batch)

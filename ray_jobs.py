@@ -1,4 +1,5 @@
-"""Builds on a Ray cluster: the shards of one build as Ray tasks, then their merge (issue 18).
+"""Work on a Ray cluster (issue 18): a build's shards as Ray tasks then their merge, and a
+video archive captured a video a task.
 
 ``./eigenmotion build ... --ray [ADDRESS]`` connects to ADDRESS (or ``RAY_ADDRESS``;
 with neither, Ray starts a local cluster on this machine), runs shard I of N as
@@ -14,6 +15,8 @@ requirements.txt``); Ray is a pipeline dependency only: the extension does not
 ship it and the panel never imports it.
 """
 
+import contextlib
+import dataclasses
 import os
 import pathlib
 import subprocess
@@ -22,9 +25,37 @@ import tempfile
 
 from .core.errors import InputError
 
-__all__ = ["build_on_ray"]
+__all__ = ["build_on_ray", "capture_on_ray"]
 
 ROOT = pathlib.Path(__file__).resolve().parent
+
+
+@contextlib.contextmanager
+def _cluster(address):
+    """``ray``, connected to ``address`` (else ``RAY_ADDRESS``, else a local cluster it
+    starts and stops) for the block."""
+    try:
+        import ray
+    except ImportError:
+        raise InputError("--ray needs the ray package: pip install -r requirements.txt "
+                         "(a source checkout's pipeline dependency)") from None
+    if not (ROOT / "eigenmotion").is_file():
+        raise InputError("--ray runs from a source checkout (its ./eigenmotion launcher), not "
+                         "from the installed extension")
+    # A task that failed is said once, by the error the caller raises, not again at exit.
+    os.environ.setdefault("RAY_IGNORE_UNHANDLED_ERRORS", "1")
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=address or os.environ.get("RAY_ADDRESS") or None,
+                 include_dashboard=False, log_to_driver=False)
+    try:
+        # Tasks are sent by value: a worker need not import this package (a checkout
+        # aliases it at run time).
+        ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+        yield ray
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def _film_shard(launcher, build_args, index, count):
@@ -55,29 +86,13 @@ def build_on_ray(build_args, output, address=None, shards=0, force=False, wait=N
     shards : int
         How many shards (0: the cluster's CPUs).
     """
-    try:
-        import ray
-    except ImportError:
-        raise InputError("--ray needs the ray package: pip install -r requirements.txt "
-                         "(a source checkout's pipeline dependency)") from None
     from .core.method.build import BuildOptions, merge_shard_files
     from .core.writer_lock import DEFAULT_WAIT
 
     wait = DEFAULT_WAIT if wait is None else wait
-    if not (ROOT / "eigenmotion").is_file():
-        raise InputError("--ray runs from a source checkout (its ./eigenmotion launcher), not "
-                         "from the installed extension")
     BuildOptions(output=output, force=force).checked_output()   # before any work
-    started = not ray.is_initialized()
-    # A shard that failed is said once, by the error below, not again by Ray at exit.
-    os.environ.setdefault("RAY_IGNORE_UNHANDLED_ERRORS", "1")
-    if started:
-        ray.init(address=address or os.environ.get("RAY_ADDRESS") or None,
-                 include_dashboard=False, log_to_driver=False)
-    try:
+    with _cluster(address) as ray:
         count = shards or max(1, int(ray.cluster_resources().get("CPU", 1)))
-        # Sent by value: a worker need not import this package (a checkout aliases it).
-        ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
         task = ray.remote(max_retries=1, retry_exceptions=True, num_cpus=1)(_film_shard)
         pending = [task.remote(str(ROOT / "eigenmotion"), list(build_args), i, count)
                    for i in range(count)]
@@ -95,6 +110,48 @@ def build_on_ray(build_args, output, address=None, shards=0, force=False, wait=N
                 progress(f"shard {index}/{count} filmed ({len(paths)} of {count})")
             progress(f"merging {count} shards")
             return merge_shard_files(sorted(paths), output, force=force, wait=wait)
-    finally:
-        if started:
-            ray.shutdown()
+
+
+def _capture_video(launcher, item, database):
+    """A batch row of ``eigenmotion capture`` of one item (a dict of BatchItem's fields: a
+    worker need not import this package), run in a process of its own."""
+    import json
+    import time
+    from types import SimpleNamespace
+
+    item = SimpleNamespace(**item)
+    row = {"video": item.video, "status": "done", "frames": 0, "seconds": 0.0,
+           "segments": 0, "motions": "", "message": ""}
+    args = [launcher, "capture", item.video, "--db", database, "--json", item.out, "--quiet",
+            "--start", str(item.start)] + ([] if item.end is None else ["--end", str(item.end)])
+    t0 = time.perf_counter()
+    done = subprocess.run(args, capture_output=True, text=True,
+                          cwd=str(pathlib.Path(launcher).parent))
+    if done.returncode:
+        lines = [ln for ln in done.stderr.strip().splitlines() if "error:" in ln]
+        message = lines[-1].split("error: ", 1)[-1] if lines else done.stderr.strip()[-200:]
+        return {**row, "status": "error", "message": message}
+    with open(item.out, encoding="utf-8") as fh:
+        doc = json.load(fh)
+    found = sorted({s["motion"] for s in doc["segments"] if s["accepted"] and
+                    s["motion"] != "still"})
+    return {**row, "frames": doc["frame_count"] - item.start,
+            "seconds": time.perf_counter() - t0, "segments": len(doc["segments"]),
+            "motions": ",".join(found)}
+
+
+def capture_on_ray(items, database, address=None, progress=print):
+    """Summary rows of capturing ``items`` (:class:`~.core.footage.batch.BatchItem` not yet
+    done) as Ray tasks, in the order given; the database, the videos and the output folder
+    must be where every worker sees them (one machine, or shared storage)."""
+    with _cluster(address) as ray:
+        task = ray.remote(max_retries=1, num_cpus=1)(_capture_video)
+        refs = {task.remote(str(ROOT / "eigenmotion"), dataclasses.asdict(item), str(database)): k
+                for k, item in enumerate(items)}
+        rows, pending = [None] * len(items), list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            k = refs[ready[0]]
+            rows[k] = ray.get(ready[0])
+            progress(f"{rows[k]['status']}: {items[k].video}")
+        return rows

@@ -1,0 +1,73 @@
+"""capture-batch (issue 18): a folder or list of videos, one JSON each, resumable, on Ray
+too (a real local cluster)."""
+
+import json
+
+import pytest
+
+from eigenmotion import cli
+from tools.generated_footage import write_footage
+
+
+@pytest.fixture(scope="module")
+def archive(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("archive")
+    for motion in ("walk", "jump"):
+        write_footage(folder / f"{motion}.avi", motion)
+    (folder / "broken.mp4").write_bytes(b"not a video")
+    return folder
+
+
+def _batch(capsys, *argv):
+    code = cli.main(["capture-batch", *map(str, argv)])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_a_folder_is_captured_once_and_a_second_run_resumes(archive, saved_synthetic_db,
+                                                             tmp_path, capsys):
+    out = tmp_path / "json"
+    out.mkdir()
+    code, text, err = _batch(capsys, archive, "--db", saved_synthetic_db, "--out", out)
+    assert code == 2 and "eigenmotion: error: 1 of 3 videos failed (see the table)" in err
+    assert "3 videos: 2 captured, 0 already done (skipped), 1 failed" in text
+    assert "broken.mp4: cannot open this video (unknown format or codec)" in text
+    assert sorted(p.name for p in out.iterdir()) == ["jump.json", "walk.json"]
+    walk = json.loads((out / "walk.json").read_text())
+    assert walk["video"] == str(archive / "walk.avi") and walk["segments"]
+    before = (out / "walk.json").stat().st_mtime_ns
+    code, text, _ = _batch(capsys, archive, "--db", saved_synthetic_db, "--out", out)
+    assert "3 videos: 0 captured, 2 already done (skipped), 1 failed" in text
+    assert (out / "walk.json").stat().st_mtime_ns == before
+
+
+def test_a_list_is_checked_before_any_capture(archive, saved_synthetic_db, tmp_path, capsys):
+    (tmp_path / "a").mkdir()
+    listed = tmp_path / "list.csv"
+    listed.write_text(f"video,start,end\n{archive / 'walk.avi'},0,59\n"
+                      f"{tmp_path / 'a' / 'walk.avi'},,\n")
+    out = tmp_path / "json"
+    out.mkdir()
+    code, _, err = _batch(capsys, listed, "--db", saved_synthetic_db, "--out", out)
+    assert code == 2 and err.strip() == (f"eigenmotion: error: {archive / 'walk.avi'} and "
+                                         f"{tmp_path / 'a' / 'walk.avi'} would both write "
+                                         f"walk.json: rename one")
+    listed.write_text(f"video,start,end\n{archive / 'walk.avi'},0,59\n")
+    code, text, _ = _batch(capsys, listed, "--db", saved_synthetic_db, "--out", out)
+    assert code == 0 and json.loads((out / "walk.json").read_text())["frame_count"] == 60
+    code, _, err = _batch(capsys, listed, "--db", saved_synthetic_db, "--out", tmp_path / "no")
+    assert code == 2 and f"--out {str(tmp_path / 'no')!r}: no such folder (make it first)" in err
+
+
+def test_on_a_local_ray_cluster_the_jsons_are_the_same(archive, saved_synthetic_db, tmp_path,
+                                                       capsys):
+    pytest.importorskip("ray", reason="ray is in requirements.txt: pip install -r it")
+    here, there = tmp_path / "here", tmp_path / "ray"
+    here.mkdir()
+    there.mkdir()
+    _batch(capsys, archive, "--db", saved_synthetic_db, "--out", here)
+    code, text, _ = _batch(capsys, archive, "--db", saved_synthetic_db, "--out", there, "--ray")
+    assert code == 2 and "3 videos: 2 captured, 0 already done (skipped), 1 failed" in text
+    for name in ("walk.json", "jump.json"):
+        a, b = (json.loads((d / name).read_text()) for d in (here, there))
+        assert a["segments"] == b["segments"] and a["track"] == b["track"]
