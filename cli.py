@@ -337,9 +337,18 @@ def _add_demo(sub):
     demo.set_defaults(func=_cmd_demo)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the one error form of every command: ``eigenmotion: error: …``, exit 2
+    (subcommands are made of this class too)."""
+
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        self.exit(2, f"eigenmotion: error: {message}\n")
+
+
 def build_parser():
     """The argparse parser of every command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="eigenmotion",
         description="Markerless motion capture from one video (JP 2008-165580 method).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)

@@ -259,7 +259,8 @@ def test_capture_ranges_and_values_are_named(db, footage, tmp_path, capsys):
                            "got nan")):
         with pytest.raises(SystemExit) as info:
             main(base + argv)
-        assert info.value.code == 2 and message in capsys.readouterr().err
+        err = capsys.readouterr().err.strip().splitlines()
+        assert info.value.code == 2 and err[-1] == f"eigenmotion: error: {message}"   # one form
     assert error_of(capsys, ["capture", walk, "--db", tmp_path]) == \
         f"{tmp_path}: is a folder, not a motion database file"
     short, _ = write_footage(tmp_path / "short.avi", n=2)
