@@ -68,7 +68,8 @@ def score(capture, truth_path):
                           ("true lens", FollowParams(field_of_view=CAMERA["fov"]))):
         r = score_take(truth, doc, segments, FPS, params)
         cam = r["camera"]
-        fall = "missed" if r["fall_missing"] else f"{r['fall_onset']:+d} frames"
+        fall = "missed" if r["fall_missing"] else "without its hips coming down" \
+            if r["fall_onset"] is None else f"{r['fall_onset']:+d} frames"
         print(f"{label:<13} camera {cam.height:.2f} m / {cam.pitch_deg:.1f}° "
               f"(true {CAMERA['height']} m / {CAMERA['tilt']}°); hips' path off {r['path_median']:.2f} m "
               f"(median, {r['path_share']:.1%} of the distance); speed {r['speed']:.2f}×, cadence "
