@@ -151,7 +151,7 @@ def read_plate(path):
 
 
 def cmd_capture_batch(args):
-    from .core.footage.batch import batch_items, capture_item, is_finished, summary_table
+    from .core.footage.batch import batch_items, capture_item, is_finished, skipped_row, summary_table
     from .core.method.database import MotionDatabase
 
     items = batch_items(args.source, args.out)
@@ -163,7 +163,7 @@ def cmd_capture_batch(args):
         todo = [i for i in items if not is_finished(i)]
         done = dict(zip((i.video for i in todo), capture_on_ray(todo, args.db, args.ray or None,
                                                                say)))
-        rows = [done.get(i.video) or capture_item(i, None) for i in items]   # the rest: skipped
+        rows = [done.get(i.video) or skipped_row(i) for i in items]
     else:
         with MotionDatabase.load(args.db) as db:
             rows = []

@@ -16,7 +16,7 @@ ship it and the panel never imports it.
 """
 
 import contextlib
-import dataclasses
+import json
 import os
 import pathlib
 import subprocess
@@ -58,16 +58,26 @@ def _cluster(address):
             ray.shutdown()
 
 
+def _launch(launcher, args):
+    """Run ``eigenmotion ARGS`` of this checkout; None when it succeeded, else what went
+    wrong (its last ``eigenmotion: error:`` message, else its last line of output)."""
+    done = subprocess.run([launcher, *args], capture_output=True, text=True,
+                          cwd=str(pathlib.Path(launcher).parent))
+    if done.returncode == 0:
+        return None
+    lines = (done.stderr or done.stdout).strip().splitlines()
+    errors = [ln.split("error: ", 1)[1] for ln in lines if ln.startswith("eigenmotion: error: ")]
+    return errors[-1] if errors else (lines[-1] if lines else f"exit status {done.returncode}")
+
+
 def _film_shard(launcher, build_args, index, count):
     """(index, shard file bytes) of ``eigenmotion build BUILD_ARGS --shard index/count``."""
     with tempfile.TemporaryDirectory(prefix="eigenmotion-shard-") as folder:
         out = pathlib.Path(folder) / f"shard{index}.sqlite"
-        done = subprocess.run([launcher, "build", *build_args, "--shard", f"{index}/{count}",
-                               "--out", str(out), "--quiet"], capture_output=True, text=True,
-                              cwd=str(pathlib.Path(launcher).parent))
-        if done.returncode:
-            lines = (done.stderr or done.stdout).strip().splitlines()
-            raise RuntimeError(f"shard {index}/{count} failed: {lines[-1] if lines else done}")
+        failed = _launch(launcher, ["build", *build_args, "--shard", f"{index}/{count}",
+                                    "--out", str(out), "--quiet"])
+        if failed:
+            raise RuntimeError(f"shard {index}/{count} failed: {failed}")
         return index, out.read_bytes()
 
 
@@ -112,46 +122,37 @@ def build_on_ray(build_args, output, address=None, shards=0, force=False, wait=N
             return merge_shard_files(sorted(paths), output, force=force, wait=wait)
 
 
-def _capture_video(launcher, item, database):
-    """A batch row of ``eigenmotion capture`` of one item (a dict of BatchItem's fields: a
-    worker need not import this package), run in a process of its own."""
-    import json
+def _capture_video(launcher, video, out, start, end, database):
+    """(None or what went wrong, seconds) of ``eigenmotion capture`` of one video into
+    ``out``, run in a process of its own."""
     import time
-    from types import SimpleNamespace
 
-    item = SimpleNamespace(**item)
-    row = {"video": item.video, "status": "done", "frames": 0, "seconds": 0.0,
-           "segments": 0, "motions": "", "message": ""}
-    args = [launcher, "capture", item.video, "--db", database, "--json", item.out, "--quiet",
-            "--start", str(item.start)] + ([] if item.end is None else ["--end", str(item.end)])
     t0 = time.perf_counter()
-    done = subprocess.run(args, capture_output=True, text=True,
-                          cwd=str(pathlib.Path(launcher).parent))
-    if done.returncode:
-        lines = [ln for ln in done.stderr.strip().splitlines() if "error:" in ln]
-        message = lines[-1].split("error: ", 1)[-1] if lines else done.stderr.strip()[-200:]
-        return {**row, "status": "error", "message": message}
-    with open(item.out, encoding="utf-8") as fh:
-        doc = json.load(fh)
-    found = sorted({s["motion"] for s in doc["segments"] if s["accepted"] and
-                    s["motion"] != "still"})
-    return {**row, "frames": doc["frame_count"] - item.start,
-            "seconds": time.perf_counter() - t0, "segments": len(doc["segments"]),
-            "motions": ",".join(found)}
+    failed = _launch(launcher, ["capture", video, "--db", database, "--json", out, "--quiet",
+                                "--start", str(start)] + ([] if end is None else
+                                                          ["--end", str(end)]))
+    return failed, time.perf_counter() - t0
 
 
 def capture_on_ray(items, database, address=None, progress=print):
     """Summary rows of capturing ``items`` (:class:`~.core.footage.batch.BatchItem` not yet
     done) as Ray tasks, in the order given; the database, the videos and the output folder
     must be where every worker sees them (one machine, or shared storage)."""
+    from .core.footage.batch import done_row, error_row
+
     with _cluster(address) as ray:
         task = ray.remote(max_retries=1, num_cpus=1)(_capture_video)
-        refs = {task.remote(str(ROOT / "eigenmotion"), dataclasses.asdict(item), str(database)): k
-                for k, item in enumerate(items)}
+        refs = {task.remote(str(ROOT / "eigenmotion"), item.video, item.out, item.start,
+                            item.end, str(database)): k for k, item in enumerate(items)}
         rows, pending = [None] * len(items), list(refs)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             k = refs[ready[0]]
-            rows[k] = ray.get(ready[0])
+            failed, seconds = ray.get(ready[0])
+            if failed:
+                rows[k] = error_row(items[k], failed)
+            else:
+                with open(items[k].out, encoding="utf-8") as fh:
+                    rows[k] = done_row(items[k], json.load(fh), seconds)
             progress(f"{rows[k]['status']}: {items[k].video}")
         return rows

@@ -54,7 +54,7 @@ from eigenmotion.core.params import FollowParams
 from eigenmotion.core.transfer.footage_camera import FootageCamera
 from eigenmotion.core.transfer.performer import follow_performer
 from tools.package_alias import ROOT
-from tools.take_scores import DROP, old_keying, score_take, turns
+from tools.take_scores import drop_frame, old_keying, score_take, turns
 
 LE2I = ROOT.parent / "shared" / "data" / "le2i"
 # (name, size, height m, tilt deg, horizontal field of view deg)
@@ -253,15 +253,13 @@ def run_le2i(db):
 
 
 def _le2i_onset(perf, start, fps):
-    """Seconds from the labelled fall start (0-based) to the keyed hips coming :data:`DROP`
-    down from where they were when a keyed fall clip started within 3 s of it (None
-    without one): a gait keyed before it (hips lower in a run) is not counted."""
+    """Seconds from the labelled fall start (0-based) to the keyed hips' :func:`drop_frame`
+    of a keyed fall clip started within 3 s of it (None without one)."""
     for t in perf.timing:
         if t["motion"] == "fall" and abs(t["start"] - start) <= 3 * fps:
-            z = perf.root[t["start"]:, 2]
-            low = np.flatnonzero(z < z[0] - DROP)
-            if low.size:
-                return (t["start"] + int(low[0]) - start) / fps
+            dropped = drop_frame(perf, t)
+            if dropped is not None:
+                return (dropped - start) / fps
     return None
 
 

@@ -49,19 +49,21 @@ def _cadence(timing, first, last):
 DROP = 0.1   # metres the hips come down by when a fall has begun
 
 
+def drop_frame(performance, clip):
+    """The frame the hips first come :data:`DROP` down from where they were when the clip of
+    ``clip`` (a ``performance.timing`` entry) started, or None: a fall's onset, counted from
+    its own clip so that a gait whose hips sit lower (a run) before it is not the fall."""
+    z = performance.root[clip["start"]:, 2]
+    low = np.flatnonzero(z < z[0] - DROP)
+    return clip["start"] + int(low[0]) if low.size else None
+
+
 def keyed_drop(perf, true):
-    """Frames from the scripted fall's hips coming :data:`DROP` down (from where they were
-    when its clip started) to the keyed fall's (None without a keyed fall): the keyed
-    fall's onset error. Counted from each fall clip's own start, so a gait whose hips sit
-    lower (a run) before it is not taken for the fall."""
+    """Frames from the scripted fall's :func:`drop_frame` to the keyed fall's (None without
+    a keyed fall, or one whose hips never come that far down): the keyed fall's onset error."""
     def drop(performance):
         falls = [t for t in performance.timing if t["motion"] == "fall"]
-        if not falls:
-            return None
-        start = falls[0]["start"]
-        z = performance.root[start:, 2]
-        low = np.flatnonzero(z < z[0] - DROP)
-        return start + int(low[0]) if low.size else None
+        return drop_frame(performance, falls[0]) if falls else None
     keyed, scripted = drop(perf), drop(true)
     return None if keyed is None or scripted is None else keyed - scripted
 

@@ -7,16 +7,16 @@ JSON that exists is a finished capture: a second run skips it (resumes). A video
 that cannot be captured is reported and the others go on.
 """
 
-import csv
 import pathlib
 import time
 from dataclasses import dataclass
 
 from ..errors import EigenmotionError, InputError
 from ..safe_write import CAPTURE_JSON
+from .clip_csv import frame_number, read_csv
 
 __all__ = ["VIDEO_SUFFIXES", "BatchItem", "batch_items", "is_finished", "capture_item",
-           "summary_table"]
+           "skipped_row", "done_row", "error_row", "summary_table"]
 
 VIDEO_SUFFIXES = {".avi", ".mp4", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg", ".wmv"}
 
@@ -32,22 +32,18 @@ class BatchItem:
 
 
 def _from_csv(path):
-    rows = []
-    with open(path, newline="", encoding="utf-8-sig") as fh:
-        reader = csv.DictReader(fh)
-        if "video" not in (reader.fieldnames or ()):
-            raise InputError(f"{path}: a batch list needs a 'video' column")
-        for row_no, row in enumerate(reader, start=2):
-            video = pathlib.Path((row.get("video") or "").strip())
-            if not str(video) or str(video) == ".":
-                raise InputError(f"{path}: row {row_no}: no video named")
-            try:
-                start = int(row.get("start") or 0)
-                end = int(row["end"]) if (row.get("end") or "").strip() else None
-            except ValueError:
-                raise InputError(f"{path}: row {row_no}: start/end must be frame numbers") from None
-            rows.append((video if video.is_absolute() else path.parent / video, start, end))
-    return rows
+    header, rows = read_csv(path)
+    if "video" not in header:
+        raise InputError(f"{path}: a batch list needs a 'video' column")
+    out = []
+    for row_no, row in rows:
+        video = pathlib.Path((row.get("video") or "").strip())
+        if not str(video) or str(video) == ".":
+            raise InputError(f"{path}: row {row_no}: no video named")
+        start = frame_number(row.get("start"), row_no, "start") or 0
+        end = frame_number(row.get("end"), row_no, "end")
+        out.append((video if video.is_absolute() else path.parent / video, start, end))
+    return out
 
 
 def batch_items(source, out_dir):
@@ -81,26 +77,44 @@ def is_finished(item):
     return out.is_file() and CAPTURE_JSON.sniff(out)
 
 
+def _row(item, status="skipped", message=""):
+    return {"video": item.video, "status": status, "frames": 0, "seconds": 0.0,
+            "segments": 0, "motions": "", "message": message}
+
+
+def skipped_row(item):
+    """The summary row of a video whose JSON was already there."""
+    return _row(item)
+
+
+def error_row(item, message):
+    """The summary row of a video that could not be captured."""
+    return _row(item, "error", message)
+
+
+def done_row(item, doc, seconds):
+    """The summary row of a video captured into the capture document ``doc``."""
+    found = sorted({s["motion"] for s in doc["segments"] if s["accepted"] and
+                    s["motion"] != "still"})
+    return {**_row(item, "done"), "frames": doc["frame_count"] - item.start,
+            "seconds": seconds, "segments": len(doc["segments"]), "motions": ",".join(found)}
+
+
 def capture_item(item, database):
     """Capture one item unless its JSON is there; a summary row (dict): video, status
     ("done", "skipped" or "error"), frames, seconds, segments, motions, message."""
     from .service import capture_video, write_json
 
-    row = {"video": item.video, "status": "skipped", "frames": 0, "seconds": 0.0,
-           "segments": 0, "motions": "", "message": ""}
     if is_finished(item):
-        return row
+        return skipped_row(item)
     t0 = time.perf_counter()
     try:
-        doc, segments, _ = capture_video(item.video, database, start=item.start, end=item.end)
+        doc, _, _ = capture_video(item.video, database, start=item.start, end=item.end)
         write_json(doc, item.out, [("database", getattr(database, "path", database) or ""),
                                    ("video", item.video)])
     except EigenmotionError as exc:
-        return {**row, "status": "error", "message": str(exc)}
-    found = sorted({s.motion for s in segments if s.accepted and s.motion != "still"})
-    return {**row, "status": "done", "frames": doc["frame_count"] - item.start,
-            "seconds": time.perf_counter() - t0, "segments": len(segments),
-            "motions": ",".join(found)}
+        return error_row(item, str(exc))
+    return done_row(item, doc, time.perf_counter() - t0)
 
 
 def summary_table(rows):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from ..errors import InputError
 
-__all__ = ["CSV_FIELDS", "FootageClip", "read_clip_csv"]
+__all__ = ["CSV_FIELDS", "FootageClip", "read_clip_csv", "read_csv", "frame_number"]
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,33 @@ class FootageClip:
     action: str = ""
 
 
-def _frame(value, row, name, base):
+def _csv_path(path):
+    path = pathlib.Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder, not a CSV file")
+    if not path.is_file():
+        raise InputError(f"{path}: no such CSV file")
+    return path
+
+
+def read_csv(path):
+    """(column names, [(row number, row dict)]) of a CSV file with a header row (UTF-8,
+    a byte-order mark allowed); a folder, a missing file, other text or a malformed CSV
+    is named."""
+    path = _csv_path(path)
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.DictReader(fh)
+            return set(reader.fieldnames or ()), list(enumerate(reader, start=2))
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.start} is 0x{exc.object[exc.start]:02x})"
+                         f"; save the CSV as UTF-8") from None
+    except csv.Error as exc:
+        raise InputError(f"{path}: not a readable CSV file ({exc})") from None
+
+
+def frame_number(value, row, name, base=0):
+    """``value`` (a CSV cell) as a 0-based frame, None when empty; row ``row`` is named."""
     value = (value or "").strip()
     if not value:
         return None
@@ -71,11 +97,7 @@ def read_clip_csv(path, frame_base=0, columns=None, motions=None):
     motions : collection of str, optional
         Keep only rows of these motions (e.g. ``{"fall"}``).
     """
-    path = pathlib.Path(path)
-    if path.is_dir():
-        raise InputError(f"{path}: is a folder, not a CSV file")
-    if not path.is_file():
-        raise InputError(f"{path}: no such CSV file")
+    path = _csv_path(path)
     layout = {f: "{" + f + "}" for f in CSV_FIELDS}
     unknown = sorted(set(columns or {}) - set(CSV_FIELDS))
     if unknown:
@@ -84,25 +106,16 @@ def read_clip_csv(path, frame_base=0, columns=None, motions=None):
     layout.update(columns or {})
     for name, fmt in layout.items():
         _placeholders(fmt, name)
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            reader = csv.DictReader(fh)
-            header = set(reader.fieldnames or ())
-            needed = {name for f in ("video", "motion", "start", "end")
-                      for name in _placeholders(layout[f])}
-            missing = needed - header
-            if missing:
-                raise InputError(f"{path}: missing column(s) {', '.join(sorted(missing))}")
-
-            field = _CsvRow(layout, header)
-            clips = [clip for row_no, row in enumerate(reader, start=2)
-                     if (clip := _csv_clip(row, row_no, field, path.parent, frame_base,
-                                           motions)) is not None]
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: not UTF-8 text (byte {exc.start} is 0x{exc.object[exc.start]:02x})"
-                         f"; save the CSV as UTF-8") from None
-    except csv.Error as exc:
-        raise InputError(f"{path}: not a readable CSV file ({exc})") from None
+    header, rows = read_csv(path)
+    needed = {name for f in ("video", "motion", "start", "end")
+              for name in _placeholders(layout[f])}
+    missing = needed - header
+    if missing:
+        raise InputError(f"{path}: missing column(s) {', '.join(sorted(missing))}")
+    field = _CsvRow(layout, header)
+    clips = [clip for row_no, row in rows
+             if (clip := _csv_clip(row, row_no, field, path.parent, frame_base,
+                                   motions)) is not None]
     if not clips:
         raise InputError(f"{path}: no rows" + (f" of motion(s) {', '.join(sorted(motions))}"
                                                 if motions is not None else ""))
@@ -139,8 +152,8 @@ def _csv_clip(row, row_no, field, folder, frame_base, motions):
         except ValueError:
             raise InputError(f"row {row_no}: azimuth/elevation must be degrees") from None
     return FootageClip((str(video),), motion,
-                       _frame(field(row, "start"), row_no, "start", frame_base),
-                       _frame(field(row, "end"), row_no, "end", frame_base), view,
+                       frame_number(field(row, "start"), row_no, "start", frame_base),
+                       frame_number(field(row, "end"), row_no, "end", frame_base), view,
                        field(row, "action"))
 
 

@@ -82,17 +82,23 @@ def floor_path(camera, track, fps):
     before the first and after the last sighting). All NaN when
     the person is never seen on the floor.
     """
-    w = camera.size[0]
-    contact = track.contact * w
-    points = camera.floor_points(contact)
+    points = camera.floor_points(track.contact * camera.size[0])
     feet_out = track.contact[:, 1] >= track.aspect - 1e-4   # the bottom edge cuts them (JSON rounding)
     # The contact is where the feet are only if the figure is as tall as a person standing
     # there: one much shorter has its legs hidden (behind a table) or is not standing.
-    standing = contact[:, 1] - camera.standing_tops(contact)
     with np.errstate(invalid="ignore"):
-        tall_enough = (contact[:, 1] - track.top * w) >= UPRIGHT_SHARE * standing  # NaN: not
+        tall_enough = _height_share(camera, track)[0] >= UPRIGHT_SHARE   # NaN: not
     points[feet_out | ~tall_enough] = np.nan
     return filled(smoothed(points, SMOOTH_SECONDS * fps))
+
+
+def _height_share(camera, track):
+    """(share, standing) (n,): the figure's height over that of a person standing on its
+    ground contact, and that person's height in pixels (NaN at or above the horizon)."""
+    contact = track.contact * camera.size[0]
+    standing = contact[:, 1] - camera.standing_tops(contact)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (contact[:, 1] - track.top * camera.size[0]) / standing, standing
 
 
 def stature(camera, track):
@@ -102,11 +108,7 @@ def stature(camera, track):
     a one-shot motion is lined up with (:mod:`.timeline`). NaN where nobody is in view, the
     picture's edge cuts the figure, or the contact is at or above the horizon.
     """
-    w = camera.size[0]
-    contact = track.contact * w
-    standing = contact[:, 1] - camera.standing_tops(contact)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        share = (contact[:, 1] - track.top * w) / standing
+    share, standing = _height_share(camera, track)
     share[~track.whole | ~(standing > 0)] = np.nan
     return share
 
