@@ -59,9 +59,16 @@ BENCH_LOG := grep --line-buffered -Ev '^([0-9]{2}:[0-9]{2}\.[0-9]{3} |EGL Error)
 bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-keyed bench-long-take bench-shards
 	$(PY) -m tools.paste_bench
 
-bench-index: setup
+# Real queries against a million-entry database filmed from ../shared/data/mocap (cached in
+# build/index-corpus/, ~45 GB and ~40 min the first time), one thread for every method.
+$(VENV)/.bench-installed: requirements-bench.txt $(STAMP)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt
+	touch $@
+
+bench-index: default-db $(VENV)/.bench-installed
 	@mkdir -p $(BENCH_OUT)
-	set -o pipefail; $(PY) -u -m bench.index 2>&1 | $(BENCH_LOG) $(BENCH_OUT)/index.txt
+	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.index 2>&1 | \
+		$(BENCH_LOG) $(BENCH_OUT)/index.txt
 
 bench-template: setup
 	@mkdir -p $(BENCH_OUT)

@@ -24,8 +24,8 @@ def clustered(rng, n, d, n_clusters=12):
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("make", [pca_like, clustered])
 @pytest.mark.parametrize("k", [1, 5])
-@pytest.mark.parametrize("scan_below", [0, 10**6], ids=["tree", "scan"])
-def test_exact_search_equals_brute_force(seed, make, k, scan_below):
+@pytest.mark.parametrize("n_head", [1, 4, 100], ids=["head1", "head4", "all-head"])
+def test_exact_search_equals_brute_force(seed, make, k, n_head):
     rng = np.random.default_rng(seed)
     n, d = int(rng.integers(50, 1500)), int(rng.integers(2, 24))
     points = make(rng, n, d)
@@ -34,7 +34,7 @@ def test_exact_search_equals_brute_force(seed, make, k, scan_below):
         make(rng, 20, d) * 1.5,                         # fresh points, some far outside
     ])
     index = BTreeIndex(n_digits=int(rng.integers(1, 9)), n_sections=int(rng.integers(2, 9)),
-                       leaf_size=int(rng.integers(1, 40)), scan_below=scan_below).fit(points)
+                       leaf_size=int(rng.integers(1, 300)), n_head=n_head).fit(points)
     dist, ids = index.search(queries, k=k)
     want_d, want_i = exact_oracle(points, queries, k)
     assert dist.dtype == np.float32 and ids.dtype == np.int64 and ids.shape == (40, k)
@@ -65,7 +65,7 @@ def test_custom_ids_and_padding_when_k_exceeds_n(rng):
 def test_approximate_mode_high_recall_and_cell_mode_misses(rng):
     points = pca_like(rng, 20000, 12)
     queries = points[rng.choice(20000, 200)] + pca_like(rng, 200, 12) * 0.1
-    index = BTreeIndex(scan_below=0).fit(points)
+    index = BTreeIndex(leaf_size=64).fit(points)
     _, truth = exact_oracle(points, queries, 1)
     _, approx = index.search(queries, mode="approximate", max_leaves=8)
     _, cell = index.search(queries, mode="cell")
@@ -77,6 +77,17 @@ def test_approximate_mode_high_recall_and_cell_mode_misses(rng):
     assert (unlimited[:, 0] == truth[:, 0]).all()
     # The patent's single-cell lookup misses neighbours across section boundaries.
     assert (cell[:, 0] == truth[:, 0]).mean() < 0.9
+
+
+def test_far_queries_and_duplicate_points_are_exact(rng):
+    # Real footage windows lie as far from every entry as entries lie from the centre;
+    # duplicated points (a still pose filmed twice) tie exactly.
+    points = np.concatenate([pca_like(rng, 3000, 20)] * 2)
+    queries = pca_like(rng, 300, 20) * 3.0
+    dist, ids = BTreeIndex(leaf_size=50).fit(points).search(queries, k=4)
+    want_d, _ = exact_oracle(points, queries, 4)
+    np.testing.assert_allclose(dist, want_d, rtol=1e-5, atol=1e-6)
+    assert (ids[:, 0] % 3000 == ids[:, 1] % 3000).all()   # each nearest point and its copy
 
 
 def test_points_live_in_an_sqlite_btree(tmp_path, rng):

@@ -29,6 +29,8 @@ from .previews import thumbnail
 from .track import TrackRecorder
 from .windows import WindowCutter, WindowPlan
 
+MATCH_BATCH = 256   # windows matched together
+
 __all__ = ["Segment", "WindowMatch", "CaptureAnalyzer", "segments_to_json", "match_confidence"]
 
 
@@ -163,13 +165,24 @@ class CaptureAnalyzer:
         self._cutter = WindowCutter(self.plan)
         self.first = None   # first and last frame fed
         self.last = None
-        self.windows = []
+        self._windows = []
+        self._pending = []  # windows cut but not yet matched, in order
         self.saw_person = False
         self._track = TrackRecorder()
 
     @property
     def template(self):
         return self.plan.template
+
+    @property
+    def windows(self):
+        """Every window cut so far with its match (:class:`WindowMatch`), in order."""
+        self._match_pending()
+        return self._windows
+
+    @windows.setter
+    def windows(self, matches):
+        self._pending, self._windows = [], list(matches)
 
     @property
     def lengths(self):
@@ -194,23 +207,34 @@ class CaptureAnalyzer:
         return self._track.track()
 
     def _match(self, cut):
-        """Match the windows that end at one frame (still and empty ones are "still", a
-        figure the picture cuts off is "unknown": :func:`~.windows.cut_by_frame`)."""
-        moving = [w for w in cut if w.template is not None and not w.cut]
-        for w in cut:
-            if w.template is None:
-                self.windows.append(WindowMatch(w.start, w.end, STILL, 0.0, True, None, ()))
-            elif w.cut:
-                self.windows.append(WindowMatch(w.start, w.end, UNKNOWN, np.inf, False, None,
-                                                (), cut=True))
-        if not moving:
-            return
-        matches = self.matcher.match_many(np.stack([w.template for w in moving]))
-        for w, m in zip(moving, matches):
-            picture = thumbnail(w.template, self.template) if self.previews else None
-            self.windows.append(WindowMatch(w.start, w.end, m.motion, m.distance, m.accepted,
-                                            m.view, m.candidates, m.entry_id, picture,
-                                            m.nearest, horizon=m.horizon))
+        """Queue the windows that end at one frame; match the queue once it is long.
+
+        Windows are matched :data:`MATCH_BATCH` at a time: the index searches a batch
+        with one matrix product per key range, where one window at a time would read
+        every range for each (docs/benchmarks.md, "Index")."""
+        self._pending.append(cut)
+        if sum(len(c) for c in self._pending) >= MATCH_BATCH:
+            self._match_pending()
+
+    def _match_pending(self):
+        """Match the queued windows (still and empty ones are "still", a figure the picture
+        cuts off is "unknown": :func:`~.windows.cut_by_frame`)."""
+        cuts, self._pending = self._pending, []
+        moving = [[w for w in cut if w.template is not None and not w.cut] for cut in cuts]
+        templates = [w.template for group in moving for w in group]
+        found = iter(self.matcher.match_many(np.stack(templates)) if templates else ())
+        for cut, group in zip(cuts, moving):
+            for w in cut:
+                if w.template is None:
+                    self._windows.append(WindowMatch(w.start, w.end, STILL, 0.0, True, None, ()))
+                elif w.cut:
+                    self._windows.append(WindowMatch(w.start, w.end, UNKNOWN, np.inf, False,
+                                                     None, (), cut=True))
+            for w, m in zip(group, found):
+                picture = thumbnail(w.template, self.template) if self.previews else None
+                self._windows.append(WindowMatch(w.start, w.end, m.motion, m.distance,
+                                                 m.accepted, m.view, m.candidates, m.entry_id,
+                                                 picture, m.nearest, horizon=m.horizon))
 
     def segments(self):
         """Ordered, non-overlapping segments covering the frames fed so far."""

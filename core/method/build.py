@@ -11,8 +11,6 @@ contributes no entry; a clip no camera sees move is an error.
 import json
 from dataclasses import asdict, dataclass, field
 
-import numpy as np
-
 from ..errors import InputError, StillMotionError
 from ..params import IndexParams, RingParams
 from ..safe_write import check_output
@@ -22,6 +20,7 @@ from .database_file import MOTION_DATABASE, footage_takes
 from .matcher import view_threshold, view_thresholds
 from .shards import SHARD_FILE
 from .template import MotionTemplate
+from .template_rows import TemplateRowsWriter
 
 __all__ = ["BuildOptions", "ClipDatabaseBuilder"]
 
@@ -131,7 +130,8 @@ class ClipDatabaseBuilder:
         self.n_digits = n_digits
         self.n_sections = n_sections
         self.threshold = threshold
-        self.templates_ = []
+        # Rows past 32 MB wait in a temporary file (float16, as the database stores them).
+        self.templates_ = TemplateRowsWriter(template.n_features)
         self.entries_ = []
         self.work_ = []
 
@@ -189,14 +189,12 @@ class ClipDatabaseBuilder:
         """The :class:`~.shards.Shard` of what was added (this machine's share of a build)."""
         from .shards import Shard
 
-        n = self.template.n_features
-        templates = np.stack(self.templates_) if self.templates_ else np.empty((0, n), np.float32)
         return Shard(options, index, count, clips, self.work_, self.entries_,
-                     templates.astype(np.float32))
+                     self.templates_.finish())
 
     def fit(self):
         """The database of every clip added (in memory; ``save`` writes it)."""
-        db = build_database(np.stack(self.templates_), self.entries_, template=self.template,
+        db = build_database(self.templates_.finish(), self.entries_, template=self.template,
                             n_components=self.n_components, n_digits=self.n_digits,
                             n_sections=self.n_sections)
         if self.threshold == "views":

@@ -49,6 +49,7 @@ from .database_file import (
 from .eigenspace import Eigenspace
 from .entry import ENTRY_COLUMNS, Entry
 from .index import BTreeIndex, write_points
+from .stored_rows import StoredRows
 from .template import MotionTemplate
 from .template_rows import TemplateRows
 
@@ -185,11 +186,15 @@ class MotionDatabase:
                 conn = sqlite3.connect(tmp)
                 try:
                     with conn:
-                        self._write(conn)
+                        rowid = self._write(conn)
                 finally:
                     conn.close()
         except (OSError, sqlite3.Error) as exc:
             raise DatabaseError(f"cannot write motion database {str(path)!r}: {exc}") from exc
+        if rowid is not None and any(isinstance(p, StoredRows) for p in self.templates.parts):
+            # Rows read from a file this save may just have replaced: read them from the new.
+            self.templates = TemplateRows(self.templates.n_features, [
+                StoredRows(path, rowid, len(self.templates), self.templates.n_features)])
         return path
 
     def _write(self, conn):
@@ -219,8 +224,7 @@ class MotionDatabase:
         conn.executemany("INSERT INTO arrays VALUES (?, ?, ?, ?)", [
             (name, a.dtype.str, json.dumps(list(a.shape)), np.ascontiguousarray(a).tobytes())
             for name, a in arrays.items()])
-        if self.templates is not None:
-            _write_rows(conn, "templates", self.templates)
+        rowid = None if self.templates is None else _write_rows(conn, "templates", self.templates)
         conn.execute("CREATE TABLE entries (id INTEGER PRIMARY KEY, motion TEXT NOT NULL, "
                      "action TEXT NOT NULL, frame_start INTEGER NOT NULL, "
                      "frame_end INTEGER NOT NULL, fps REAL NOT NULL, "
@@ -232,6 +236,7 @@ class MotionDatabase:
             [(i, *(asdict(e)[c] for c in ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
         coords = self.coordinates()
         write_points(conn, "points", np.arange(len(self.entries)), q.keys(coords), coords)
+        return rowid
 
     @classmethod
     def load(cls, path):
@@ -280,11 +285,7 @@ class MotionDatabase:
         index = BTreeIndex(n_digits=quantiser.n_digits_, n_sections=quantiser.n_sections_,
                            leaf_size=meta_field(meta, "index.leaf_size", path, int, 1))
         index.load(conn, "points", quantiser, eigenspace.n_components_)
-        templates = arrays.get("templates")
-        if templates is not None and templates.shape != (len(entries), template.n_features):
-            raise damaged(path, f"stored templates have shape {templates.shape}, expected "
-                                f"({len(entries)}, {template.n_features})")
-        templates = None if templates is None else TemplateRows.of(templates)
+        templates = _stored_templates(arrays.get("templates"), len(entries), template, path)
         check_points(index, len(entries), path, templates, eigenspace.mean_)
         try:
             motion_thresholds = _motion_thresholds(meta.get("motion_thresholds"))
@@ -313,6 +314,18 @@ class MotionDatabase:
                 f"k={self.eigenspace.n_components_}, path={self.path!r})")
 
 
+def _stored_templates(stored, n_entries, template, path):
+    """The file's templates as rows (read when needed, see :mod:`.stored_rows`), or None."""
+    if stored is None:
+        return None
+    shape = (stored.n_rows, stored.n_features) if isinstance(stored, StoredRows) else stored.shape
+    if tuple(shape) != (n_entries, template.n_features):
+        raise damaged(path, f"stored templates have shape {tuple(shape)}, expected "
+                            f"({n_entries}, {template.n_features})")
+    return TemplateRows(template.n_features, [stored]) if isinstance(stored, StoredRows) \
+        else TemplateRows.of(stored)
+
+
 def _write_rows(conn, name, rows):
     """Template rows into the ``arrays`` table a block at a time (SQLite's incremental
     blob I/O), so that writing never holds them all in memory."""
@@ -321,6 +334,7 @@ def _write_rows(conn, name, rows):
     with conn.blobopen("arrays", "data", cur.lastrowid) as blob:
         for block in rows.blocks(dtype=np.float16):
             blob.write(block.astype("<f2").tobytes())
+    return cur.lastrowid
 
 
 def _as_rows(templates, n_features):
@@ -347,7 +361,7 @@ def _motion_thresholds(values):
 
 
 def build_database(templates, entries, template=None, n_components=0.95, n_digits=8,
-                   n_sections=8, section_width=None, leaf_size=32, threshold=None):
+                   n_sections=8, section_width=None, leaf_size=256, threshold=None):
     """Fit the eigenspace and the B-tree index over a set of templates.
 
     Parameters

@@ -16,9 +16,11 @@ import numpy as np
 from ..errors import DatabaseError, InputError
 from ..safe_write import FileKind
 from .eigenspace import Eigenspace
-from .entry import ENTRY_COLUMNS, Entry
+from .entry import ENTRY_COLUMNS, entries_of_rows
 from .quantiser import Quantiser
+from .stored_rows import StoredRows
 from .template import MotionTemplate
+from .template_rows import BLOCK_ROWS
 
 __all__ = ["FORMAT_NAME", "SCHEMA_VERSION", "MOTION_DATABASE", "check_database_file",
            "footage_takes", "damaged", "read_meta", "meta_field", "read_arrays", "check_points",
@@ -141,30 +143,44 @@ def meta_field(meta, dotted, path, kind, minimum=None, optional=False):
     return value
 
 
-def read_arrays(conn, path):
+def read_arrays(conn, path, lazy=("templates",)):
     """The ``arrays`` table as {name: ndarray}: known float dtypes, whole shapes, data of
-    the shape's length, every value finite."""
+    the shape's length, every value finite. The arrays named in ``lazy`` are not read:
+    they come back as :class:`~.stored_rows.StoredRows` (float16 rows only), read when
+    needed and checked by :func:`check_points`."""
     arrays = {}
-    for name, dtype, shape, data in conn.execute("SELECT name, dtype, shape, data FROM arrays"):
-        if dtype not in _ARRAY_DTYPES:
-            raise damaged(path, f"array {name!r} has dtype {dtype!r}, expected one of "
-                                f"{', '.join(sorted(_ARRAY_DTYPES))}")
-        try:
-            dims = json.loads(shape)
-        except (TypeError, ValueError):
-            dims = None
-        if not isinstance(dims, list) or not all(
-                isinstance(d, int) and not isinstance(d, bool) and d >= 0 for d in dims):
-            raise damaged(path, f"array {name!r} has shape {shape!r}, expected a list of sizes")
+    for rowid, name, dtype, shape, size_stored in conn.execute(
+            "SELECT rowid, name, dtype, shape, length(data) FROM arrays"):
+        dims = _array_shape(name, dtype, shape, path)
         size = int(np.prod(dims, dtype=np.int64)) * np.dtype(dtype).itemsize
-        if not isinstance(data, bytes) or len(data) != size:
-            raise damaged(path, f"array {name!r} holds {len(data) if isinstance(data, bytes) else 0}"
-                                f" bytes, its shape {dims} needs {size}")
+        if size_stored != size:
+            raise damaged(path, f"array {name!r} holds {size_stored or 0} bytes, its shape "
+                                f"{dims} needs {size}")
+        if name in lazy and dtype == "<f2" and len(dims) == 2:
+            arrays[name] = StoredRows(path, rowid, *dims)
+            continue
+        data = conn.execute("SELECT data FROM arrays WHERE rowid = ?", (rowid,)).fetchone()[0]
+        if not isinstance(data, bytes):
+            raise damaged(path, f"array {name!r} holds 0 bytes, its shape {dims} needs {size}")
         array = np.frombuffer(data, dtype=np.dtype(dtype)).reshape(dims)
         if not np.isfinite(array).all():
             raise damaged(path, f"array {name!r} holds NaN or infinite values")
         arrays[name] = array
     return arrays
+
+
+def _array_shape(name, dtype, shape, path):
+    if dtype not in _ARRAY_DTYPES:
+        raise damaged(path, f"array {name!r} has dtype {dtype!r}, expected one of "
+                            f"{', '.join(sorted(_ARRAY_DTYPES))}")
+    try:
+        dims = json.loads(shape)
+    except (TypeError, ValueError):
+        dims = None
+    if not isinstance(dims, list) or not all(
+            isinstance(d, int) and not isinstance(d, bool) and d >= 0 for d in dims):
+        raise damaged(path, f"array {name!r} has shape {shape!r}, expected a list of sizes")
+    return dims
 
 
 def check_points(index, n_entries, path, templates=None, mean=None):
@@ -181,14 +197,32 @@ def check_points(index, n_entries, path, templates=None, mean=None):
         raise damaged(path, "point coordinates hold NaN or infinite values")
     if not np.array_equal(index.keys_, index.quantiser_.keys(coords)):
         raise damaged(path, "point keys do not match their coordinates")
-    if templates is not None:   # a block of rows at a time: a large database stays small
-        reach = np.empty(n_entries, dtype=np.float32)
-        start = 0
-        for block in templates.blocks():
-            reach[start:start + block.shape[0]] = np.linalg.norm(block - mean, axis=1)
-            start += block.shape[0]
-        if (np.linalg.norm(coords.astype(np.float64), axis=1) > 1.01 * reach[index.ids_] + 1e-3).any():
-            raise damaged(path, "point coordinates lie outside what their templates allow")
+    if templates is not None:
+        _check_reach(templates, coords, index.ids_, mean, path)
+
+
+# Stored templates up to this size are all read when a database is opened (the default
+# database's are 6 MB): past it, spread samples, so a large database opens in seconds.
+CHECK_ALL_BYTES = 256 << 20
+_SAMPLE_BLOCKS = 16
+
+
+def _check_reach(templates, coords, ids, mean, path):
+    """Templates are finite and every point no farther out than its template allows."""
+    n = len(templates)
+    reach = np.full(n, np.inf, dtype=np.float32)
+    if templates.nbytes <= CHECK_ALL_BYTES:
+        spans = [(0, n)]
+    else:
+        starts = np.linspace(0, n - BLOCK_ROWS, _SAMPLE_BLOCKS).astype(np.int64)
+        spans = [(int(s), int(s) + BLOCK_ROWS) for s in starts]
+    for start, stop in spans:
+        block = templates.slice(start, stop)
+        if not np.isfinite(block).all():
+            raise damaged(path, "stored templates hold NaN or infinite values")
+        reach[start:stop] = np.linalg.norm(block - mean, axis=1)
+    if (np.linalg.norm(coords.astype(np.float64), axis=1) > 1.01 * reach[ids] + 1e-3).any():
+        raise damaged(path, "point coordinates lie outside what their templates allow")
 
 
 def stored_template(meta, path):
@@ -234,10 +268,7 @@ def stored_entries(conn, path):
     ids = [r[0] for r in conn.execute("SELECT id FROM entries ORDER BY id")]
     if ids != list(range(len(ids))):
         raise damaged(path, "entry ids are not 0 to n-1")
-    entries = []
-    for i, row in enumerate(rows):
-        try:
-            entries.append(Entry(*row))
-        except InputError as exc:
-            raise damaged(path, f"entry {i}: {exc}") from None
-    return entries
+    try:
+        return entries_of_rows(rows)
+    except InputError as exc:
+        raise damaged(path, exc) from None

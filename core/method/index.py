@@ -9,19 +9,20 @@ one contiguous key range.
 Why the search goes beyond the patent's lookup: looking up only the query's
 own cell misses the true nearest point whenever it lies across a section
 boundary, and with many digits most cells are empty. :meth:`BTreeIndex.search`
-instead walks the digit-prefix tree best-first: each prefix (a key range) gets
-a lower bound on the distance from the query to anything inside it, ranges are
-visited in increasing bound order, and the walk stops as soon as the next bound
-exceeds the k-th best distance found — the same answer as brute force.
+instead works the points in key order — a copy read with one ``ORDER BY key``
+scan at load, exactly as the B-tree stores them — as key ranges of
+``leaf_size`` rows, each with a lower bound on the distance from a query to
+anything inside it: all queries of a clip at once, a matrix product per key
+range, and only the ranges whose bound is under the k-th distance found (see
+:mod:`.block_search`) — the same answer as brute force. ``mode="cell"`` is the
+patent's single-cell lookup and goes through SQL.
 
-The walk reads the points in key order, exactly as the B-tree stores them,
-from a key-sorted copy held in memory (one ``ORDER BY key`` scan at load):
-a range lookup is then a bisection costing microseconds, where an SQL round
-trip per range would cost tens of microseconds. ``mode="cell"`` is the patent's
-single-cell lookup and goes through SQL.
+An earlier search walked the digit-prefix tree best-first, one query at a time.
+It stopped after a few ranges on queries near stored points but visited most of
+them on real footage windows, which lie about as far from their nearest entry as
+entries lie from the database's centre (docs/benchmarks.md, "Index").
 """
 
-import heapq
 import os
 import sqlite3
 
@@ -29,6 +30,7 @@ import numpy as np
 
 from ..errors import DatabaseError, InputError, NotFittedError
 from ..validation import as_float_matrix, check_positive_int
+from .block_search import BlockSearch
 from .quantiser import Quantiser
 
 __all__ = ["BTreeIndex", "brute_force_search"]
@@ -110,12 +112,12 @@ class BTreeIndex:
         R, sections per coordinate.
     section_width : float or array-like or None, default None
         L, see :class:`~.quantiser.Quantiser`.
-    leaf_size : int, default 32
-        A key range with at most this many points is scanned directly rather
-        than split further.
-    scan_below : int, default 2048
-        With at most this many points, exact and approximate searches scan
-        them all: faster than the tree walk at that size, and the same answer.
+    leaf_size : int, default 256
+        Rows of a key range scanned with one matrix product: fewer rows bound
+        tighter, more rows take fewer steps.
+    n_head : int, default 16
+        Leading coordinates whose box bounds a key range (the rest are
+        bounded by their norm); not stored, a search setting.
     path : str, default ":memory:"
         SQLite file that holds the B-tree when the index is built on its own
         (it must not exist yet). A :class:`~.database.MotionDatabase` stores
@@ -131,14 +133,14 @@ class BTreeIndex:
         Coordinates in key order.
     """
 
-    def __init__(self, n_digits=8, n_sections=8, section_width=None, leaf_size=32,
-                 path=":memory:", scan_below=2048):
+    def __init__(self, n_digits=8, n_sections=8, section_width=None, leaf_size=256,
+                 path=":memory:", n_head=16):
         self.n_digits = n_digits
         self.n_sections = n_sections
         self.section_width = section_width
         self.leaf_size = leaf_size
         self.path = path
-        self.scan_below = scan_below
+        self.n_head = n_head
 
     def fit(self, Y, ids=None):
         """Quantise the points, store them in the B-tree and load them for search.
@@ -175,7 +177,16 @@ class BTreeIndex:
         self.ids_, self.keys_, self.coords_ = read_points(conn, table, n_dims)
         self.n_features_in_ = int(n_dims)
         self.leaf_size_ = check_positive_int(self.leaf_size, "leaf_size")
+        check_positive_int(self.n_head, "n_head")
+        self._blocks = None
         return self
+
+    def block_search(self):
+        """The key ranges' bounds (:class:`~.block_search.BlockSearch`), made at the first
+        search: opening a database does not wait for them."""
+        if self._blocks is None:
+            self._blocks = BlockSearch(self.coords_, self.leaf_size_, self.n_head)
+        return self._blocks
 
     @property
     def ntotal(self):
@@ -190,8 +201,8 @@ class BTreeIndex:
         queries : array-like, shape (nq, d) or (d,)
         k : int, default 1
         mode : {"exact", "approximate", "cell"}, default "exact"
-            ``exact`` returns the brute-force answer; ``approximate`` stops
-            after scanning ``max_leaves`` key ranges (best bound first);
+            ``exact`` returns the brute-force answer; ``approximate`` scans
+            only each query's ``max_leaves`` key ranges of lowest bound;
             ``cell`` is the patent's lookup of the query's own cell only.
         max_leaves : int, default 16
             Probe budget of ``approximate`` mode.
@@ -213,18 +224,14 @@ class BTreeIndex:
         Q = as_float_matrix(Q, "queries", n_features=self.n_features_in_)
         dist_out = np.full((Q.shape[0], k), np.inf, dtype=np.float32)
         ids_out = np.full((Q.shape[0], k), -1, dtype=np.int64)
-        if mode != "cell" and self.ntotal <= self.scan_below:
-            # A small index is faster to scan than to walk; the answer is the same.
-            for row, q in enumerate(Q):
-                d, i = _merge(np.empty(0), np.empty(0, np.int64), q, self.coords_, 0, k)
-                dist_out[row, :d.size] = np.sqrt(d)
-                ids_out[row, :i.size] = self.ids_[i]
+        if mode != "cell":
+            sq, rows = self.block_search().search(Q, k, budget)
+            found = rows >= 0
+            dist_out[found] = np.sqrt(sq[found])
+            ids_out[found] = self.ids_[rows[found]]
             return dist_out, ids_out
         for row, q in enumerate(Q):
-            if mode == "cell":
-                d, i = self._search_cell(q, k)
-            else:
-                d, i = self._search_tree(q, k, budget)
+            d, i = self._search_cell(q, k)
             dist_out[row, :d.size] = np.sqrt(d)
             ids_out[row, :i.size] = i
         return dist_out, ids_out
@@ -241,49 +248,3 @@ class BTreeIndex:
         dist = np.einsum("ij,ij->i", diff, diff)
         order = np.argsort(dist, kind="stable")[:k]
         return dist[order], ids[order]
-
-    def _search_tree(self, q, k, budget):
-        """Best-first walk of the digit-prefix tree; squared distances out."""
-        keys, coords = self.keys_, self.coords_
-        gaps = self.quantiser_.gap_table(q)
-        n_digits, r = gaps.shape
-        span = int(r ** n_digits)
-        best_d = np.full(k, np.inf)
-        best_i = np.full(k, -1, dtype=np.int64)
-        worst = np.inf
-        # Heap entries: (bound, tie-break, depth, first row, end row, key prefix).
-        heap = [(0.0, 0, 0, 0, keys.size, 0)]
-        counter, leaves = 1, 0
-        while heap:
-            bound, _, depth, lo, hi, prefix = heapq.heappop(heap)
-            if bound >= worst:
-                break
-            if hi - lo <= self.leaf_size_ or depth == n_digits:
-                best_d, best_i = _merge(best_d, best_i, q, coords[lo:hi], lo, k)
-                worst = best_d[-1]
-                leaves += 1
-                if budget is not None and leaves >= budget:
-                    break
-                continue
-            child_span = span // r ** (depth + 1)
-            edges = (prefix * r + np.arange(r + 1, dtype=np.int64)) * child_span
-            cuts = np.searchsorted(keys[lo:hi], edges) + lo
-            child_bounds = bound + gaps[depth]
-            for j in np.flatnonzero(cuts[1:] > cuts[:-1]):
-                cb = float(child_bounds[j])
-                if cb < worst:
-                    heapq.heappush(heap, (cb, counter, depth + 1, int(cuts[j]), int(cuts[j + 1]),
-                                          prefix * r + int(j)))
-                    counter += 1
-        found = best_i >= 0
-        return best_d[found], self.ids_[best_i[found]]
-
-
-def _merge(best_d, best_rows, q, pts, offset, k):
-    """Fold one scanned range into the running top-k (squared distances, row numbers)."""
-    diff = pts - q
-    dist = np.einsum("ij,ij->i", diff, diff, dtype=np.float64)
-    all_d = np.concatenate([best_d, dist])
-    all_i = np.concatenate([best_rows, np.arange(offset, offset + pts.shape[0], dtype=np.int64)])
-    order = np.argsort(all_d, kind="stable")[:k]
-    return all_d[order], all_i[order]

@@ -25,6 +25,8 @@ import numpy as np
 from ..errors import DatabaseError, InputError
 from ..safe_write import FileKind, replacing
 from .entry import ENTRY_COLUMNS, Entry
+from .stored_rows import StoredRows
+from .template_rows import BLOCK_ROWS, TemplateRows
 
 __all__ = ["SHARD_FORMAT", "SHARD_FILE", "Shard", "write_shard", "read_shard", "merge_shards",
            "parse_shard"]
@@ -46,12 +48,15 @@ def parse_shard(text):
 class Shard:
     """One shard's content: ``options`` (dict), ``index``, ``count``, ``clips`` (names of
     the build's (variant, clip) pairs), ``work`` (n, 3) int64, ``entries``, ``templates``
-    (n, n_features) float32."""
+    (:class:`~.template_rows.TemplateRows`, n × n_features; a shard read from its file
+    reads them from there when merged)."""
 
     def __init__(self, options, index, count, clips, work, entries, templates, path=""):
         self.options, self.index, self.count, self.clips = options, index, count, clips
         self.work = np.asarray(work, dtype=np.int64).reshape(-1, 3)
-        self.entries, self.templates, self.path = list(entries), templates, str(path)
+        self.entries, self.path = list(entries), str(path)
+        self.templates = templates if isinstance(templates, TemplateRows) else \
+            TemplateRows.of(np.asarray(templates, dtype=np.float32))
 
 
 def _is_shard(path):
@@ -74,7 +79,7 @@ def write_shard(path, shard):
     path = pathlib.Path(path)
     meta = {"format": SHARD_FORMAT, "options": shard.options, "index": shard.index,
             "count": shard.count, "clips": shard.clips,
-            "n_features": int(shard.templates.shape[1])}
+            "n_features": int(shard.templates.n_features)}
     try:
         with replacing(path) as tmp:
             conn = sqlite3.connect(tmp)
@@ -89,14 +94,21 @@ def write_shard(path, shard):
                         f"INSERT INTO entries VALUES ({', '.join('?' * (4 + len(ENTRY_COLUMNS)))})",
                         [(i, *map(int, w), *(asdict(e)[c] for c in ENTRY_COLUMNS))
                          for i, (w, e) in enumerate(zip(shard.work, shard.entries))])
-                    conn.execute("CREATE TABLE templates (data BLOB NOT NULL)")
-                    conn.execute("INSERT INTO templates VALUES (?)",
-                                 (np.ascontiguousarray(shard.templates, dtype="<f4").tobytes(),))
+                    _write_templates(conn, shard.templates)
             finally:
                 conn.close()
     except (OSError, sqlite3.Error) as exc:
         raise DatabaseError(f"cannot write build shard {str(path)!r}: {exc}") from exc
     return path
+
+
+def _write_templates(conn, rows):
+    """The templates as one float32 blob, written a block at a time."""
+    cur = conn.execute("CREATE TABLE templates (data BLOB NOT NULL)")
+    cur = conn.execute("INSERT INTO templates VALUES (zeroblob(?))", (len(rows) * rows.n_features * 4,))
+    with conn.blobopen("templates", "data", cur.lastrowid) as blob:
+        for block in rows.blocks(dtype=np.float32):
+            blob.write(block.astype("<f4").tobytes())
 
 
 def read_shard(path):
@@ -110,12 +122,13 @@ def read_shard(path):
         meta = {k: json.loads(v) for k, v in conn.execute("SELECT name, value FROM meta")}
         rows = conn.execute(f"SELECT variant, clip, view, {', '.join(ENTRY_COLUMNS)} FROM entries "
                             f"ORDER BY id").fetchall()
-        blob = conn.execute("SELECT data FROM templates").fetchone()[0]
+        rowid, size = conn.execute("SELECT rowid, length(data) FROM templates").fetchone()
         d = int(meta["n_features"])
-        templates = np.frombuffer(blob, dtype="<f4").reshape(-1, d)
-        if templates.shape[0] != len(rows) or not np.isfinite(templates).all():
+        if d < 1 or size != len(rows) * d * 4:
             raise DatabaseError(f"{path}: damaged build shard ({len(rows)} entries, "
-                                f"{templates.shape[0]} templates)")
+                                f"{(size or 0) // max(d * 4, 1)} templates)")
+        templates = TemplateRows(d, [StoredRows(path, rowid, len(rows), d, table="templates",
+                                                dtype="<f4", what="build shard")])
         entries = [Entry(*r[3:]) for r in rows]
         return Shard(meta["options"], int(meta["index"]), int(meta["count"]), meta["clips"],
                      [r[:3] for r in rows], entries, templates, path)
@@ -154,12 +167,32 @@ def merge_shards(shards, builder):
     _check_same_build(shards)
     work = np.concatenate([s.work for s in shards])
     entries = [e for s in shards for e in s.entries]
-    templates = np.concatenate([s.templates for s in shards])
     seen = {(int(v), int(c)) for v, c, _ in work}
     for v, c, name in shards[0].clips:
         if (v, c) not in seen:
             raise InputError(f"action {name!r} does not move: no camera sees any motion")
     order = np.lexsort((work[:, 2], work[:, 1], work[:, 0]))
-    builder.templates_ = [templates[i] for i in order]
+    source = np.repeat(np.arange(len(shards)), [len(s.entries) for s in shards])[order]
+    for rows in _rows_in_order(shards, source):
+        builder.templates_.append(rows)
     builder.entries_ = [entries[i] for i in order]
     return builder.fit()
+
+
+def _rows_in_order(shards, source, chunk=BLOCK_ROWS):
+    """Template rows in one-machine order, ``chunk`` at a time: output row j is the next
+    unread row of shard ``source[j]`` (a shard's entries are in one-machine order, it
+    films its share in that order), so each chunk reads one run of rows per shard."""
+    cursor = [0] * len(shards)
+    for start in range(0, source.size, chunk):
+        part = source[start:start + chunk]
+        out = np.empty((part.size, shards[0].templates.n_features), dtype=np.float32)
+        for s in np.unique(part):
+            where = np.flatnonzero(part == s)
+            rows = shards[s].templates.slice(cursor[s], cursor[s] + where.size)
+            if not np.isfinite(rows).all():
+                raise DatabaseError(f"{shards[s].path}: damaged build shard (its templates "
+                                    f"hold NaN or infinite values)")
+            out[where] = rows
+            cursor[s] += where.size
+        yield out

@@ -71,6 +71,11 @@ class TemplateRows:
         return sum(_rows_of(p) for p in self._parts)
 
     @property
+    def parts(self):
+        """The arrays and files the rows are read from, in order."""
+        return tuple(self._parts)
+
+    @property
     def shape(self):
         return (len(self), self.n_features)
 
@@ -101,11 +106,39 @@ class TemplateRows:
                 block = part[start:stop] if isinstance(part, np.ndarray) else part.read(start, stop)
                 yield block.astype(dtype)
 
+    def slice(self, start, stop, dtype=np.float32):
+        """Rows ``start`` to ``stop`` (exclusive) as one ``dtype`` array."""
+        out, offset = [], 0
+        for part in self._parts:
+            n = _rows_of(part)
+            lo, hi = max(start - offset, 0), min(stop - offset, n)
+            if lo < hi:
+                out.append((part[lo:hi] if isinstance(part, np.ndarray) else part.read(lo, hi))
+                           .astype(dtype))
+            offset += n
+        return np.concatenate(out) if out else np.empty((0, self.n_features), dtype=dtype)
+
     def to_array(self, dtype=np.float32):
         """All rows in one in-memory array (for rows known to be few)."""
         if not self._parts:
             return np.empty((0, self.n_features), dtype=dtype)
         return np.concatenate(list(self.blocks(dtype=dtype)))
+
+    def head(self, n):
+        """The first ``n`` rows; in-memory (and memory-mapped) parts are sliced, not copied."""
+        parts, left = [], int(n)
+        for part in self._parts:
+            if left <= 0:
+                break
+            rows = _rows_of(part)
+            if rows <= left:
+                parts.append(part)
+            elif isinstance(part, np.ndarray):
+                parts.append(part[:left])
+            else:
+                parts += TemplateRows(self.n_features, [part]).take(np.arange(left))._parts
+            left -= rows
+        return TemplateRows(self.n_features, parts)
 
     def take(self, keep):
         """The rows at the sorted indices ``keep``, as new rows (spilled when large)."""

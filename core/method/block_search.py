@@ -1,0 +1,157 @@
+"""Batched nearest-neighbour search over the B-tree's key ranges, distances by BLAS.
+
+Why not the best-first walk of :class:`~.index.BTreeIndex` for every query: real
+footage windows lie about as far from their nearest entry as entries lie from the
+database's centre, so the walk's per-digit bounds stop almost nothing and it visits
+most key ranges one Python step at a time — slower than brute force. Here the points,
+in key order, are cut into *blocks* of ``block_size`` consecutive rows; each block is
+one key range and, because keys put the leading eigen-coordinates first, a compact
+one. Per block the box of its points on the leading ``n_head`` coordinates and the
+range of their norms over the rest give, for every query, a lower bound on the
+distance to anything in it (box gap² + norm gap², the reverse triangle inequality on
+the rest). All queries of a batch are then worked block by block: one matrix product
+gives the distances of the block's points to the queries that still need it.
+
+``exact``: each query first takes its ``seed_blocks`` best-bound blocks, which gives
+it a k-th distance; then every block whose bound is under that distance (it only
+shrinks) is scanned. No point of a skipped block can be nearer than the k-th found,
+so the answer is brute force's. ``approximate``: each query scans only its
+``budget`` best-bound blocks. Shortlists are ranked by the fast ‖p‖² − 2p·q + ‖q‖²
+expansion and re-ranked in float64, as :func:`~.index.brute_force_search` does.
+"""
+
+import numpy as np
+
+__all__ = ["BlockSearch"]
+
+_SHORTLIST = 16     # extra candidates kept for the float64 re-rank
+_QUERY_BATCH = 256  # queries worked together (their bounds: batch × blocks floats)
+
+
+class BlockSearch:
+    """Block bounds over points stored in key order, and searches over them.
+
+    Parameters
+    ----------
+    coords : ndarray of float32, shape (n, d)
+        Points in key order.
+    block_size : int
+        Rows per block (a key range).
+    n_head : int
+        Leading coordinates bounded by a box; the rest by their norm.
+    """
+
+    def __init__(self, coords, block_size=256, n_head=16):
+        self.coords = coords
+        n, d = coords.shape
+        self.n_head = min(int(n_head), d)
+        self.starts = np.arange(0, n, block_size)
+        self.ends = np.minimum(self.starts + block_size, n)
+        head, tail = coords[:, :self.n_head], coords[:, self.n_head:]
+        self.sq_norms = np.einsum("ij,ij->i", coords, coords, dtype=np.float64).astype(np.float32)
+        tail_norms = np.sqrt(np.einsum("ij,ij->i", tail, tail, dtype=np.float64))
+        self.box_lo = np.minimum.reduceat(head, self.starts, axis=0)
+        self.box_hi = np.maximum.reduceat(head, self.starts, axis=0)
+        self.tail_lo = np.minimum.reduceat(tail_norms, self.starts)
+        self.tail_hi = np.maximum.reduceat(tail_norms, self.starts)
+
+    @property
+    def nbytes(self):
+        """Memory this search adds to the points (norms and block bounds)."""
+        return sum(a.nbytes for a in (self.sq_norms, self.box_lo, self.box_hi, self.tail_lo,
+                                      self.tail_hi, self.starts, self.ends))
+
+    def bounds(self, queries):
+        """Squared lower bounds (nq, n_blocks) float32 from each query to each block."""
+        h = self.n_head
+        q_head = queries[:, None, :h]
+        gap = np.maximum(self.box_lo[None] - q_head, 0) + np.maximum(q_head - self.box_hi[None], 0)
+        bound = np.einsum("qbj,qbj->qb", gap, gap)
+        q_tail = np.sqrt(np.einsum("ij,ij->i", queries[:, h:], queries[:, h:]))[:, None]
+        tail_gap = np.maximum(self.tail_lo[None] - q_tail, 0) + np.maximum(q_tail - self.tail_hi[None], 0)
+        return (bound + tail_gap * tail_gap).astype(np.float32)
+
+    def search(self, queries, k, budget=None, seed_blocks=2):
+        """Squared distances (nq, k) float64 and rows (nq, k) int64 of each query's k nearest.
+
+        ``budget=None`` is exact; an int scans only that many best-bound blocks a query.
+        Missing neighbours (fewer than k points) are ``inf`` and ``-1``.
+        """
+        queries = np.ascontiguousarray(queries, dtype=np.float32)
+        dist = np.full((queries.shape[0], k), np.inf)
+        rows = np.full((queries.shape[0], k), -1, dtype=np.int64)
+        for s in range(0, queries.shape[0], _QUERY_BATCH):
+            batch = queries[s:s + _QUERY_BATCH]
+            dist[s:s + len(batch)], rows[s:s + len(batch)] = self._search_batch(
+                batch, k, budget, seed_blocks)
+        return dist, rows
+
+    def _search_batch(self, queries, k, budget, seed_blocks):
+        n_blocks = self.starts.size
+        bounds = self.bounds(queries)
+        rank = np.empty(bounds.shape, dtype=np.int64)
+        np.put_along_axis(rank, np.argsort(bounds, axis=1, kind="stable"),
+                          np.arange(n_blocks)[None, :], axis=1)
+        block_order = np.argsort(bounds.min(axis=0), kind="stable")
+        best = _Shortlist(queries, min(k + _SHORTLIST, self.coords.shape[0]), k)
+        first = min(seed_blocks if budget is None else budget, n_blocks)
+        self._scan(queries, best, rank < first, block_order)
+        if budget is None:
+            # Every other block whose bound is under the k-th distance found (it only shrinks).
+            self._scan(queries, best, rank >= first, block_order, bounds)
+        return best.exact(self.coords, k)
+
+    def _scan(self, queries, best, allowed, block_order, bounds=None):
+        """Scan each block for the queries allowed it and, given ``bounds``, whose k-th
+        distance so far is not under the block's bound."""
+        for b in block_order:
+            mask = allowed[:, b]
+            if bounds is not None:
+                mask &= bounds[:, b] <= best.kth
+            who = np.flatnonzero(mask)
+            if who.size == 0:
+                continue
+            lo, hi = self.starts[b], self.ends[b]
+            approx = self.sq_norms[None, lo:hi] - 2.0 * (queries[who] @ self.coords[lo:hi].T)
+            best.merge(who, approx, lo)
+
+
+class _Shortlist:
+    """Per query the ``size`` best rows by the expansion ‖p‖² − 2p·q (‖q‖² added for bounds)."""
+
+    def __init__(self, queries, size, k):
+        self.queries = queries
+        self.size, self.k = size, k
+        self.q_norms = np.einsum("ij,ij->i", queries, queries, dtype=np.float64)
+        self.partial = np.full((queries.shape[0], size), np.inf, dtype=np.float32)
+        self.rows = np.full((queries.shape[0], size), -1, dtype=np.int64)
+        self.kth = np.full(queries.shape[0], np.inf)   # k-th squared distance, with slack
+
+    def merge(self, who, approx, offset):
+        cand_d = np.concatenate([self.partial[who], approx], axis=1)
+        cand_r = np.concatenate([self.rows[who], np.broadcast_to(
+            np.arange(offset, offset + approx.shape[1]), approx.shape)], axis=1)
+        keep = np.argpartition(cand_d, self.size - 1, axis=1)[:, :self.size] \
+            if cand_d.shape[1] > self.size else slice(None)
+        if not isinstance(keep, slice):
+            cand_d, cand_r = np.take_along_axis(cand_d, keep, 1), np.take_along_axis(cand_r, keep, 1)
+        self.partial[who], self.rows[who] = cand_d, cand_r
+        if cand_d.shape[1] >= self.k:
+            # The expansion is float32: its rounding (relative to the norms) is allowed for.
+            kth = np.partition(cand_d, self.k - 1, axis=1)[:, self.k - 1] + self.q_norms[who]
+            self.kth[who] = kth + 1e-4 * (np.abs(kth) + self.q_norms[who]) + 1e-6
+
+    def exact(self, coords, k):
+        """Float64 re-rank: squared distances (nq, k) and rows (nq, k)."""
+        found = self.rows >= 0
+        safe = np.where(found, self.rows, 0)
+        diff = coords[safe].astype(np.float64) - self.queries[:, None, :].astype(np.float64)
+        sq = np.where(found, np.einsum("ijk,ijk->ij", diff, diff), np.inf)
+        order = np.argsort(sq, axis=1, kind="stable")[:, :k]
+        dist = np.take_along_axis(sq, order, 1)
+        rows = np.where(np.isfinite(dist), np.take_along_axis(self.rows, order, 1), -1)
+        if dist.shape[1] < k:
+            pad = k - dist.shape[1]
+            dist = np.pad(dist, ((0, 0), (0, pad)), constant_values=np.inf)
+            rows = np.pad(rows, ((0, 0), (0, pad)), constant_values=-1)
+        return dist, rows
