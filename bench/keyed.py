@@ -19,7 +19,7 @@ the largest such turn in the truth itself, and the keyed speed and cadence
 the old keying gave (the library clip stretched over the segment).
 
 **Feet.** The keyed performances of those takes, retargeted onto the
-characters of ``../shared/data/avatars`` (two Quaternius men and CesiumMan)
+characters of ``../shared/data/avatars`` (three Quaternius characters and CesiumMan)
 and the bundled avatar (also with Mixamo's bone names), soles from their own
 skin, with the standing foot pinned and without: how much of the hips'
 travel over the floor the standing sole slips, how far the soles go under
@@ -133,7 +133,8 @@ def print_take_totals(rows):
 
 
 RIGS = (("quaternius/modular_men_Casual.glb", "unity_quaternius"),
-        ("quaternius/modular_men_Suit.glb", "unity_quaternius"), ("CesiumMan.glb", "cesium_man"),
+        ("quaternius/modular_men_Suit.glb", "unity_quaternius"),
+        ("quaternius/modular_women_Adventurer.glb", "unity_quaternius"), ("CesiumMan.glb", "cesium_man"),
         ("bundled avatar", "eigenmotion"), ("bundled avatar, Mixamo names", "mixamo"))
 AVATARS = ROOT.parent / "shared" / "data" / "avatars"
 

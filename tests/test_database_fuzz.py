@@ -134,10 +134,13 @@ CASES = {
     "point key": (_sql("UPDATE points SET key = key + 1 WHERE id = 0"),
                   "point keys do not match their coordinates"),
     "point missing": (_sql("DELETE FROM points WHERE id = 1"), "indexed points for"),
-    "templates shape": (_sql("UPDATE arrays SET shape = '[2, 4608]', data = substr(data, 1, "
-                             "18432) WHERE name = 'templates'"),
-                        "damaged motion database (stored templates have shape (2, 4608), "
-                        "expected (112, 4096))"),
+    "templates cut": (_sql("UPDATE templates SET data = substr(data, 1, 18432)"),
+                      "corrupt or truncated motion database (template block 1 holds 18432 "
+                      "bytes, expected block 1 of 917504)"),
+    "templates gone": (_sql("DELETE FROM templates"),
+                       "(0 template blocks for 112 entries, expected 1)"),
+    "template blocks": (_meta_json("templates", "block_rows", 0),
+                        "templates.block_rows is 0, expected a whole number of at least 1"),
     "table dropped": (_sql("DROP TABLE entries"), "missing table(s): entries"),
 }
 

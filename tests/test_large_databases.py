@@ -10,7 +10,8 @@ from eigenmotion.core import DatabaseError, Entry, MotionDatabase, build_databas
 from eigenmotion.core.footage import capture as capture_module
 from eigenmotion.core.footage.capture import CaptureAnalyzer
 from eigenmotion.core.generated.synthetic import render_clip
-from eigenmotion.core.method import database_file
+from eigenmotion.core.method import database as database_module
+from eigenmotion.core.method import database_file, stored_rows
 from eigenmotion.core.method.stored_rows import StoredRows
 
 
@@ -51,12 +52,50 @@ def test_a_nan_template_in_a_sampled_block_is_named(saved, monkeypatch):
     monkeypatch.setattr(database_file, "CHECK_ALL_BYTES", 0)
     conn = sqlite3.connect(saved)
     with conn:
-        rowid = conn.execute("SELECT rowid FROM arrays WHERE name = 'templates'").fetchone()[0]
-        with conn.blobopen("arrays", "data", rowid) as blob:
+        with conn.blobopen("templates", "data", 1) as blob:
             blob.write(np.full(4, np.nan, dtype="<f2").tobytes())   # row 0: the first sample
     conn.close()
     with pytest.raises(DatabaseError, match="stored templates hold NaN or infinite values"):
         MotionDatabase.load(saved)
+
+
+def test_templates_past_sqlites_blob_limit_are_stored_in_blocks(saved, monkeypatch):
+    # SQLite keeps no value over 1 GB: one blob of templates stopped at ~54,000 entries.
+    with MotionDatabase.load(saved) as db:
+        want = db.templates.to_array()
+    conn = sqlite3.connect(saved)
+    sizes = [r[0] for r in conn.execute("SELECT length(data) FROM templates ORDER BY block")]
+    conn.close()
+    assert sizes == [len(want) * want.shape[1] * 2]       # 112 rows: one block of 2048
+    monkeypatch.setattr(stored_rows, "STORED_BLOCK_ROWS", 5)
+    monkeypatch.setattr(database_module, "STORED_BLOCK_ROWS", 5)
+    with MotionDatabase.load(saved) as db:
+        db.templates.as_float16()
+        small = db.save(saved.with_name("blocks.sqlite"))
+    conn = sqlite3.connect(small)
+    assert conn.execute("SELECT count(*) FROM templates").fetchone()[0] == -(-len(want) // 5)
+    conn.close()
+    with MotionDatabase.load(small) as db:
+        np.testing.assert_array_equal(db.templates.to_array(), want)
+        np.testing.assert_array_equal(db.templates.slice(3, 12), want[3:12])   # across blocks
+
+
+def test_a_file_with_its_templates_in_one_blob_still_opens_and_refits(saved, synthetic_db_inputs):
+    with MotionDatabase.load(saved) as db:
+        want = db.templates.to_array()
+    conn = sqlite3.connect(saved)     # the layout files were written in before
+    with conn:
+        conn.execute("INSERT INTO arrays VALUES ('templates', '<f2', ?, ?)",
+                     (f"[{want.shape[0]}, {want.shape[1]}]", want.astype("<f2").tobytes()))
+        conn.execute("DROP TABLE templates")
+    conn.close()
+    mt, X, entries = synthetic_db_inputs
+    with MotionDatabase.load(saved) as db:
+        np.testing.assert_array_equal(db.templates.to_array(), want)
+        grown = db.with_entries(X[:1], entries[:1])
+        grown.save(saved)
+    with MotionDatabase.load(saved) as db:
+        assert len(db) == len(want) + 1
 
 
 def test_refit_of_a_replaced_file_is_refused_and_a_saved_refit_reads_its_new_file(

@@ -49,7 +49,7 @@ from .database_file import (
 from .eigenspace import Eigenspace
 from .entry import ENTRY_COLUMNS, Entry
 from .index import BTreeIndex, write_points
-from .stored_rows import StoredRows
+from .stored_rows import STORED_BLOCK_ROWS, StoredRows, check_row_blocks, write_row_blocks
 from .template import MotionTemplate
 from .template_rows import TemplateRows
 
@@ -186,15 +186,16 @@ class MotionDatabase:
                 conn = sqlite3.connect(tmp)
                 try:
                     with conn:
-                        rowid = self._write(conn)
+                        self._write(conn)
                 finally:
                     conn.close()
         except (OSError, sqlite3.Error) as exc:
             raise DatabaseError(f"cannot write motion database {str(path)!r}: {exc}") from exc
-        if rowid is not None and any(isinstance(p, StoredRows) for p in self.templates.parts):
+        rows = self.templates
+        if rows is not None and any(isinstance(p, StoredRows) for p in rows.parts):
             # Rows read from a file this save may just have replaced: read them from the new.
-            self.templates = TemplateRows(self.templates.n_features, [
-                StoredRows(path, rowid, len(self.templates), self.templates.n_features)])
+            self.templates = TemplateRows(rows.n_features, [StoredRows(
+                path, "templates", 1, len(rows), rows.n_features, STORED_BLOCK_ROWS)])
         return path
 
     def _write(self, conn):
@@ -209,6 +210,8 @@ class MotionDatabase:
                       "leaf_size": int(self.index.leaf_size)},
             "threshold": self.threshold,
             "motion_thresholds": self.motion_thresholds,
+            "templates": None if self.templates is None else {
+                "rows": len(self.templates), "block_rows": STORED_BLOCK_ROWS},
         }
         conn.execute("CREATE TABLE meta (name TEXT PRIMARY KEY, value TEXT NOT NULL)")
         conn.executemany("INSERT INTO meta VALUES (?, ?)",
@@ -224,7 +227,8 @@ class MotionDatabase:
         conn.executemany("INSERT INTO arrays VALUES (?, ?, ?, ?)", [
             (name, a.dtype.str, json.dumps(list(a.shape)), np.ascontiguousarray(a).tobytes())
             for name, a in arrays.items()])
-        rowid = None if self.templates is None else _write_rows(conn, "templates", self.templates)
+        if self.templates is not None:
+            write_row_blocks(conn, "templates", self.templates, "<f2")
         conn.execute("CREATE TABLE entries (id INTEGER PRIMARY KEY, motion TEXT NOT NULL, "
                      "action TEXT NOT NULL, frame_start INTEGER NOT NULL, "
                      "frame_end INTEGER NOT NULL, fps REAL NOT NULL, "
@@ -236,7 +240,6 @@ class MotionDatabase:
             [(i, *(asdict(e)[c] for c in ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
         coords = self.coordinates()
         write_points(conn, "points", np.arange(len(self.entries)), q.keys(coords), coords)
-        return rowid
 
     @classmethod
     def load(cls, path):
@@ -285,7 +288,8 @@ class MotionDatabase:
         index = BTreeIndex(n_digits=quantiser.n_digits_, n_sections=quantiser.n_sections_,
                            leaf_size=meta_field(meta, "index.leaf_size", path, int, 1))
         index.load(conn, "points", quantiser, eigenspace.n_components_)
-        templates = _stored_templates(arrays.get("templates"), len(entries), template, path)
+        templates = _stored_templates(conn, meta, tables, arrays.get("templates"), len(entries),
+                                      template, path)
         check_points(index, len(entries), path, templates, eigenspace.mean_)
         try:
             motion_thresholds = _motion_thresholds(meta.get("motion_thresholds"))
@@ -314,8 +318,13 @@ class MotionDatabase:
                 f"k={self.eigenspace.n_components_}, path={self.path!r})")
 
 
-def _stored_templates(stored, n_entries, template, path):
-    """The file's templates as rows (read when needed, see :mod:`.stored_rows`), or None."""
+def _stored_templates(conn, meta, tables, stored, n_entries, template, path):
+    """The file's templates as rows (read when needed, see :mod:`.stored_rows`), or None:
+    in blocks of their own table, or (files written before) one blob in ``arrays``."""
+    if "templates" in tables:
+        block_rows = meta_field(meta, "templates.block_rows", path, int, 1)
+        stored = check_row_blocks(conn, "templates", (n_entries, template.n_features),
+                                  block_rows, "<f2", path, "motion database")
     if stored is None:
         return None
     shape = (stored.n_rows, stored.n_features) if isinstance(stored, StoredRows) else stored.shape
@@ -324,17 +333,6 @@ def _stored_templates(stored, n_entries, template, path):
                             f"({n_entries}, {template.n_features})")
     return TemplateRows(template.n_features, [stored]) if isinstance(stored, StoredRows) \
         else TemplateRows.of(stored)
-
-
-def _write_rows(conn, name, rows):
-    """Template rows into the ``arrays`` table a block at a time (SQLite's incremental
-    blob I/O), so that writing never holds them all in memory."""
-    cur = conn.execute("INSERT INTO arrays VALUES (?, ?, ?, zeroblob(?))",
-                       (name, "<f2", json.dumps(list(rows.shape)), rows.nbytes))
-    with conn.blobopen("arrays", "data", cur.lastrowid) as blob:
-        for block in rows.blocks(dtype=np.float16):
-            blob.write(block.astype("<f2").tobytes())
-    return cur.lastrowid
 
 
 def _as_rows(templates, n_features):

@@ -157,7 +157,7 @@ def read_arrays(conn, path, lazy=("templates",)):
             raise damaged(path, f"array {name!r} holds {size_stored or 0} bytes, its shape "
                                 f"{dims} needs {size}")
         if name in lazy and dtype == "<f2" and len(dims) == 2:
-            arrays[name] = StoredRows(path, rowid, *dims)
+            arrays[name] = StoredRows(path, "arrays", rowid, *dims, block_rows=dims[0])
             continue
         data = conn.execute("SELECT data FROM arrays WHERE rowid = ?", (rowid,)).fetchone()[0]
         if not isinstance(data, bytes):

@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import DatabaseError, InputError
 from ..safe_write import FileKind, replacing
 from .entry import ENTRY_COLUMNS, Entry
-from .stored_rows import StoredRows
+from .stored_rows import STORED_BLOCK_ROWS, check_row_blocks, write_row_blocks
 from .template_rows import BLOCK_ROWS, TemplateRows
 
 __all__ = ["SHARD_FORMAT", "SHARD_FILE", "Shard", "write_shard", "read_shard", "merge_shards",
@@ -79,7 +79,7 @@ def write_shard(path, shard):
     path = pathlib.Path(path)
     meta = {"format": SHARD_FORMAT, "options": shard.options, "index": shard.index,
             "count": shard.count, "clips": shard.clips,
-            "n_features": int(shard.templates.n_features)}
+            "n_features": int(shard.templates.n_features), "block_rows": STORED_BLOCK_ROWS}
     try:
         with replacing(path) as tmp:
             conn = sqlite3.connect(tmp)
@@ -94,21 +94,12 @@ def write_shard(path, shard):
                         f"INSERT INTO entries VALUES ({', '.join('?' * (4 + len(ENTRY_COLUMNS)))})",
                         [(i, *map(int, w), *(asdict(e)[c] for c in ENTRY_COLUMNS))
                          for i, (w, e) in enumerate(zip(shard.work, shard.entries))])
-                    _write_templates(conn, shard.templates)
+                    write_row_blocks(conn, "templates", shard.templates, "<f4")
             finally:
                 conn.close()
     except (OSError, sqlite3.Error) as exc:
         raise DatabaseError(f"cannot write build shard {str(path)!r}: {exc}") from exc
     return path
-
-
-def _write_templates(conn, rows):
-    """The templates as one float32 blob, written a block at a time."""
-    cur = conn.execute("CREATE TABLE templates (data BLOB NOT NULL)")
-    cur = conn.execute("INSERT INTO templates VALUES (zeroblob(?))", (len(rows) * rows.n_features * 4,))
-    with conn.blobopen("templates", "data", cur.lastrowid) as blob:
-        for block in rows.blocks(dtype=np.float32):
-            blob.write(block.astype("<f4").tobytes())
 
 
 def read_shard(path):
@@ -122,13 +113,12 @@ def read_shard(path):
         meta = {k: json.loads(v) for k, v in conn.execute("SELECT name, value FROM meta")}
         rows = conn.execute(f"SELECT variant, clip, view, {', '.join(ENTRY_COLUMNS)} FROM entries "
                             f"ORDER BY id").fetchall()
-        rowid, size = conn.execute("SELECT rowid, length(data) FROM templates").fetchone()
         d = int(meta["n_features"])
-        if d < 1 or size != len(rows) * d * 4:
-            raise DatabaseError(f"{path}: damaged build shard ({len(rows)} entries, "
-                                f"{(size or 0) // max(d * 4, 1)} templates)")
-        templates = TemplateRows(d, [StoredRows(path, rowid, len(rows), d, table="templates",
-                                                dtype="<f4", what="build shard")])
+        if d < 1:
+            raise DatabaseError(f"{path}: damaged build shard (n_features {d})")
+        templates = TemplateRows(d, [check_row_blocks(conn, "templates", (len(rows), d),
+                                                      int(meta["block_rows"]), "<f4", path,
+                                                      "build shard")])
         entries = [Entry(*r[3:]) for r in rows]
         return Shard(meta["options"], int(meta["index"]), int(meta["count"]), meta["clips"],
                      [r[:3] for r in rows], entries, templates, path)
