@@ -1,23 +1,28 @@
 """Batched nearest-neighbour search over the B-tree's key ranges, distances by BLAS.
 
-Why not the best-first walk of :class:`~.index.BTreeIndex` for every query: real
+Why not the best-first walk :class:`~.index.BTreeIndex` had, one query at a time: real
 footage windows lie about as far from their nearest entry as entries lie from the
-database's centre, so the walk's per-digit bounds stop almost nothing and it visits
-most key ranges one Python step at a time — slower than brute force. Here the points,
-in key order, are cut into *blocks* of ``block_size`` consecutive rows; each block is
-one key range and, because keys put the leading eigen-coordinates first, a compact
-one. Per block the box of its points on the leading ``n_head`` coordinates and the
-range of their norms over the rest give, for every query, a lower bound on the
-distance to anything in it (box gap² + norm gap², the reverse triangle inequality on
-the rest). All queries of a batch are then worked block by block: one matrix product
-gives the distances of the block's points to the queries that still need it.
+database's centre, so per-digit bounds stop almost nothing and the walk visited most
+key ranges one Python step at a time — slower than brute force. Here the points, in
+key order, are cut into *blocks* of ``block_size`` consecutive rows: each block is one
+key range and, because keys put the leading eigen-coordinates first, a compact one.
+All queries of a batch are worked block by block, a matrix product per block for the
+queries that still need it. A query skips a block when either lower bound on its
+distance to every point there passes the k-th distance it has found:
+
+- the block's bound: the gap to the box of its points on the leading ``n_head``
+  coordinates, plus the gap between the query's and the points' norms over the rest
+  (the reverse triangle inequality) — no product at all;
+- the points' own bounds: their distance over the leading ``n_head`` coordinates only
+  (eigen-coordinates come in order of variance: 48 of 144 hold three quarters of it), a
+  product a third the size of the full one.
 
 ``exact``: each query first takes its ``seed_blocks`` best-bound blocks, which gives
-it a k-th distance; then every block whose bound is under that distance (it only
-shrinks) is scanned. No point of a skipped block can be nearer than the k-th found,
-so the answer is brute force's. ``approximate``: each query scans only its
-``budget`` best-bound blocks. Shortlists are ranked by the fast ‖p‖² − 2p·q + ‖q‖²
-expansion and re-ranked in float64, as :func:`~.index.brute_force_search` does.
+it a k-th distance; then every block is scanned unless a bound rules it out. No point
+of a skipped block can be nearer than the k-th found, so the answer is brute force's.
+``approximate``: each query scans only its ``budget`` best-bound blocks. Shortlists
+are ranked by the fast ‖p‖² − 2p·q + ‖q‖² expansion and re-ranked in float64, as
+:func:`~.index.brute_force_search` does.
 """
 
 import numpy as np
@@ -38,10 +43,11 @@ class BlockSearch:
     block_size : int
         Rows per block (a key range).
     n_head : int
-        Leading coordinates bounded by a box; the rest by their norm.
+        Leading coordinates bounded by a box (and by each point's partial distance);
+        the rest by their norm.
     """
 
-    def __init__(self, coords, block_size=256, n_head=16):
+    def __init__(self, coords, block_size=1024, n_head=48):
         self.coords = coords
         n, d = coords.shape
         self.n_head = min(int(n_head), d)
@@ -49,7 +55,9 @@ class BlockSearch:
         self.ends = np.minimum(self.starts + block_size, n)
         head, tail = coords[:, :self.n_head], coords[:, self.n_head:]
         self.sq_norms = np.einsum("ij,ij->i", coords, coords, dtype=np.float64).astype(np.float32)
+        self.head_sq = np.einsum("ij,ij->i", head, head, dtype=np.float64).astype(np.float32)
         tail_norms = np.sqrt(np.einsum("ij,ij->i", tail, tail, dtype=np.float64))
+        self.tail_norms = tail_norms.astype(np.float32)
         self.box_lo = np.minimum.reduceat(head, self.starts, axis=0)
         self.box_hi = np.maximum.reduceat(head, self.starts, axis=0)
         self.tail_lo = np.minimum.reduceat(tail_norms, self.starts)
@@ -58,8 +66,9 @@ class BlockSearch:
     @property
     def nbytes(self):
         """Memory this search adds to the points (norms and block bounds)."""
-        return sum(a.nbytes for a in (self.sq_norms, self.box_lo, self.box_hi, self.tail_lo,
-                                      self.tail_hi, self.starts, self.ends))
+        return sum(a.nbytes for a in (self.sq_norms, self.head_sq, self.tail_norms, self.box_lo,
+                                      self.box_hi, self.tail_lo, self.tail_hi, self.starts,
+                                      self.ends))
 
     def bounds(self, queries):
         """Squared lower bounds (nq, n_blocks) float32 from each query to each block."""
@@ -103,7 +112,10 @@ class BlockSearch:
 
     def _scan(self, queries, best, allowed, block_order, bounds=None):
         """Scan each block for the queries allowed it and, given ``bounds``, whose k-th
-        distance so far is not under the block's bound."""
+        distance so far is not under the block's bound nor under every point's own bound."""
+        h = self.n_head
+        q_head_sq = np.einsum("ij,ij->i", queries[:, :h], queries[:, :h])
+        q_tail = np.sqrt(np.maximum(np.einsum("ij,ij->i", queries, queries) - q_head_sq, 0))
         for b in block_order:
             mask = allowed[:, b]
             if bounds is not None:
@@ -112,8 +124,23 @@ class BlockSearch:
             if who.size == 0:
                 continue
             lo, hi = self.starts[b], self.ends[b]
+            if bounds is not None:
+                who = who[self._points_may_beat(queries, who, lo, hi, q_head_sq, q_tail, best)]
+                if who.size == 0:
+                    continue
             approx = self.sq_norms[None, lo:hi] - 2.0 * (queries[who] @ self.coords[lo:hi].T)
             best.merge(who, approx, lo)
+
+    def _points_may_beat(self, queries, who, lo, hi, q_head_sq, q_tail, best):
+        """Which of the queries ``who`` have a point of rows lo:hi whose own bound — its
+        distance over the leading n_head coordinates, a third of the work of the full
+        distance — is under their k-th distance."""
+        h = self.n_head
+        head = queries[who, :h] @ self.coords[lo:hi, :h].T
+        head *= -2.0
+        head += self.head_sq[None, lo:hi]
+        bound = head.min(axis=1) + q_head_sq[who]
+        return bound * (1 - 1e-4) - 1e-4 * self.head_sq[lo:hi].max() <= best.kth[who]
 
 
 class _Shortlist:
@@ -128,6 +155,12 @@ class _Shortlist:
         self.kth = np.full(queries.shape[0], np.inf)   # k-th squared distance, with slack
 
     def merge(self, who, approx, offset):
+        # Most rows of a late block improve no shortlist: leave those out of the partition.
+        better = approx.min(axis=1) < self.partial[who].max(axis=1)
+        if not better.all():
+            who, approx = who[better], approx[better]
+            if who.size == 0:
+                return
         cand_d = np.concatenate([self.partial[who], approx], axis=1)
         cand_r = np.concatenate([self.rows[who], np.broadcast_to(
             np.arange(offset, offset + approx.shape[1]), approx.shape)], axis=1)

@@ -26,7 +26,6 @@ import json
 import pathlib
 import sqlite3
 import time
-from dataclasses import asdict
 
 import numpy as np
 
@@ -38,6 +37,7 @@ from .database_file import (
     SCHEMA_VERSION,
     check_database_file,
     check_points,
+    collector_paused,
     damaged,
     meta_field,
     read_arrays,
@@ -45,11 +45,12 @@ from .database_file import (
     stored_eigenspace,
     stored_entries,
     stored_template,
+    stored_templates,
 )
 from .eigenspace import Eigenspace
 from .entry import ENTRY_COLUMNS, Entry
 from .index import BTreeIndex, write_points
-from .stored_rows import STORED_BLOCK_ROWS, StoredRows, check_row_blocks, write_row_blocks
+from .stored_rows import STORED_BLOCK_ROWS, StoredRows, write_row_blocks
 from .template import MotionTemplate
 from .template_rows import TemplateRows
 
@@ -237,7 +238,7 @@ class MotionDatabase:
         conn.executemany(
             f"INSERT INTO entries (id, {', '.join(ENTRY_COLUMNS)}) "
             f"VALUES ({', '.join('?' * (len(ENTRY_COLUMNS) + 1))})",
-            [(i, *(asdict(e)[c] for c in ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
+            [(i, *(e._asdict()[c] for c in ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
         coords = self.coordinates()
         write_points(conn, "points", np.arange(len(self.entries)), q.keys(coords), coords)
 
@@ -258,7 +259,8 @@ class MotionDatabase:
         except sqlite3.Error as exc:
             raise DatabaseError(f"{path}: cannot open motion database: {exc}") from exc
         try:
-            return cls._read(conn, path)
+            with collector_paused():
+                return cls._read(conn, path)
         except sqlite3.DatabaseError as exc:
             conn.close()
             raise DatabaseError(f"{path}: corrupt or truncated motion database ({exc})") from exc
@@ -288,7 +290,7 @@ class MotionDatabase:
         index = BTreeIndex(n_digits=quantiser.n_digits_, n_sections=quantiser.n_sections_,
                            leaf_size=meta_field(meta, "index.leaf_size", path, int, 1))
         index.load(conn, "points", quantiser, eigenspace.n_components_)
-        templates = _stored_templates(conn, meta, tables, arrays.get("templates"), len(entries),
+        templates = stored_templates(conn, meta, tables, arrays.get("templates"), len(entries),
                                       template, path)
         check_points(index, len(entries), path, templates, eigenspace.mean_)
         try:
@@ -318,23 +320,6 @@ class MotionDatabase:
                 f"k={self.eigenspace.n_components_}, path={self.path!r})")
 
 
-def _stored_templates(conn, meta, tables, stored, n_entries, template, path):
-    """The file's templates as rows (read when needed, see :mod:`.stored_rows`), or None:
-    in blocks of their own table, or (files written before) one blob in ``arrays``."""
-    if "templates" in tables:
-        block_rows = meta_field(meta, "templates.block_rows", path, int, 1)
-        stored = check_row_blocks(conn, "templates", (n_entries, template.n_features),
-                                  block_rows, "<f2", path, "motion database")
-    if stored is None:
-        return None
-    shape = (stored.n_rows, stored.n_features) if isinstance(stored, StoredRows) else stored.shape
-    if tuple(shape) != (n_entries, template.n_features):
-        raise damaged(path, f"stored templates have shape {tuple(shape)}, expected "
-                            f"({n_entries}, {template.n_features})")
-    return TemplateRows(template.n_features, [stored]) if isinstance(stored, StoredRows) \
-        else TemplateRows.of(stored)
-
-
 def _as_rows(templates, n_features):
     if isinstance(templates, TemplateRows):
         if templates.n_features != n_features:
@@ -359,7 +344,7 @@ def _motion_thresholds(values):
 
 
 def build_database(templates, entries, template=None, n_components=0.95, n_digits=8,
-                   n_sections=8, section_width=None, leaf_size=256, threshold=None):
+                   n_sections=8, section_width=None, leaf_size=1024, threshold=None):
     """Fit the eigenspace and the B-tree index over a set of templates.
 
     Parameters

@@ -7,6 +7,8 @@ throw them away, so it asks for ``--force``). Then the checked readers that
 :meth:`~.database.MotionDatabase.load` assembles a database from.
 """
 
+import contextlib
+import gc
 import json
 import math
 import sqlite3
@@ -18,13 +20,14 @@ from ..safe_write import FileKind
 from .eigenspace import Eigenspace
 from .entry import ENTRY_COLUMNS, entries_of_rows
 from .quantiser import Quantiser
-from .stored_rows import StoredRows
+from .stored_rows import StoredRows, check_row_blocks
 from .template import MotionTemplate
-from .template_rows import BLOCK_ROWS
+from .template_rows import BLOCK_ROWS, TemplateRows
 
 __all__ = ["FORMAT_NAME", "SCHEMA_VERSION", "MOTION_DATABASE", "check_database_file",
            "footage_takes", "damaged", "read_meta", "meta_field", "read_arrays", "check_points",
-           "stored_template", "stored_eigenspace", "stored_entries"]
+           "stored_template", "stored_eigenspace", "stored_entries", "stored_templates",
+           "collector_paused"]
 
 SCHEMA_VERSION = 2
 FORMAT_NAME = "eigenmotion-motion-database"
@@ -210,19 +213,22 @@ _SAMPLE_BLOCKS = 16
 def _check_reach(templates, coords, ids, mean, path):
     """Templates are finite and every point no farther out than its template allows."""
     n = len(templates)
-    reach = np.full(n, np.inf, dtype=np.float32)
     if templates.nbytes <= CHECK_ALL_BYTES:
         spans = [(0, n)]
     else:
-        starts = np.linspace(0, n - BLOCK_ROWS, _SAMPLE_BLOCKS).astype(np.int64)
-        spans = [(int(s), int(s) + BLOCK_ROWS) for s in starts]
+        starts = np.linspace(0, max(n - BLOCK_ROWS, 0), _SAMPLE_BLOCKS).astype(np.int64)
+        spans = [(int(s), min(int(s) + BLOCK_ROWS, n)) for s in starts]
+    row_of = np.empty(n, dtype=np.int64)    # entry id → row of the key-ordered points
+    row_of[ids] = np.arange(ids.size)
     for start, stop in spans:
         block = templates.slice(start, stop)
         if not np.isfinite(block).all():
             raise damaged(path, "stored templates hold NaN or infinite values")
-        reach[start:stop] = np.linalg.norm(block - mean, axis=1)
-    if (np.linalg.norm(coords.astype(np.float64), axis=1) > 1.01 * reach[ids] + 1e-3).any():
-        raise damaged(path, "point coordinates lie outside what their templates allow")
+        reach = np.linalg.norm(block - mean, axis=1)
+        points = coords[row_of[start:stop]]
+        if (np.sqrt(np.einsum("ij,ij->i", points, points, dtype=np.float64))
+                > 1.01 * reach + 1e-3).any():
+            raise damaged(path, "point coordinates lie outside what their templates allow")
 
 
 def stored_template(meta, path):
@@ -272,3 +278,34 @@ def stored_entries(conn, path):
         return entries_of_rows(rows)
     except InputError as exc:
         raise damaged(path, exc) from None
+
+
+@contextlib.contextmanager
+def collector_paused():
+    """No cyclic garbage collection while a file's rows become Python objects: a
+    million-entry database makes millions of tuples, which would set off a full
+    collection again and again (11.8 s to open one, 7.8 s without)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def stored_templates(conn, meta, tables, stored, n_entries, template, path):
+    """The file's templates as rows (read when needed, see :mod:`.stored_rows`), or None:
+    in blocks of their own table, or (files written before) one blob in ``arrays``."""
+    if "templates" in tables:
+        block_rows = meta_field(meta, "templates.block_rows", path, int, 1)
+        stored = check_row_blocks(conn, "templates", (n_entries, template.n_features),
+                                  block_rows, "<f2", path, "motion database")
+    if stored is None:
+        return None
+    shape = (stored.n_rows, stored.n_features) if isinstance(stored, StoredRows) else stored.shape
+    if tuple(shape) != (n_entries, template.n_features):
+        raise damaged(path, f"stored templates have shape {tuple(shape)}, expected "
+                            f"({n_entries}, {template.n_features})")
+    return TemplateRows(template.n_features, [stored]) if isinstance(stored, StoredRows) \
+        else TemplateRows.of(stored)

@@ -2,7 +2,7 @@
 
 import re
 import unicodedata
-from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import numpy as np
 
@@ -15,8 +15,20 @@ ENTRY_COLUMNS = ("motion", "action", "frame_start", "frame_end", "fps",
                   "azimuth_deg", "elevation_deg", "origin", "source", "take")
 
 
-@dataclass(frozen=True)
-class Entry:
+class _EntryFields(NamedTuple):
+    motion: str
+    action: str = ""
+    frame_start: int = 0
+    frame_end: int = 0
+    fps: float = 30.0
+    azimuth_deg: float = 0.0
+    elevation_deg: float = 0.0
+    origin: str = "avatar"
+    source: str = ""
+    take: int = -1
+
+
+class Entry(_EntryFields):
     """What one database point is a template of.
 
     Attributes
@@ -41,18 +53,16 @@ class Entry:
         windows cut from it (what the panel lists and removes); -1 otherwise.
     """
 
-    motion: str
-    action: str = ""
-    frame_start: int = 0
-    frame_end: int = 0
-    fps: float = 30.0
-    azimuth_deg: float = 0.0
-    elevation_deg: float = 0.0
-    origin: str = "avatar"
-    source: str = ""
-    take: int = -1
+    # A tuple, not a dataclass: a million-entry database makes a million of these when it
+    # is opened, and a tuple of checked values is made in a tenth of the time.
+    __slots__ = ()
 
-    def __post_init__(self):
+    def __new__(cls, *args, **kwargs):
+        entry = super().__new__(cls, *args, **kwargs)
+        entry._check()
+        return entry
+
+    def _check(self):
         for name in ("motion", "action", "source"):
             check_entry_text(name, getattr(self, name))
         if not self.motion.strip():
@@ -107,13 +117,8 @@ def entries_of_rows(rows):
                 Entry(*row)
             except InputError as exc:
                 raise InputError(f"entry {i}: {exc}") from None
-    names = [f.name for f in fields(Entry)]
-    out = []
-    for row in rows:     # every value already checked: skip the per-entry checks
-        entry = object.__new__(Entry)
-        entry.__dict__.update(zip(names, row))
-        out.append(entry)
-    return out
+    make = tuple.__new__      # every value already checked: skip the per-entry checks
+    return [make(Entry, row) for row in rows]
 
 
 def _columns_pass(columns):

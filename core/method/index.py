@@ -90,15 +90,18 @@ def write_points(conn, table, ids, keys, coords):
 
 def read_points(conn, table, n_dims):
     """Read ``table`` in key order: (ids int64 (n,), keys int64 (n,), coords float32 (n, d))."""
-    rows = conn.execute(f"SELECT id, key, coords FROM {table} ORDER BY key, id").fetchall()
+    # Read in the table's own order (a sequential scan), then put in key order here: an
+    # ORDER BY key would visit the rows through the key index, one lookup each.
+    rows = conn.execute(f"SELECT id, key, coords FROM {table}").fetchall()
     ids = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
     keys = np.fromiter((r[1] for r in rows), dtype=np.int64, count=len(rows))
     blob = b"".join(r[2] for r in rows)
     if len(blob) != len(rows) * n_dims * 4:
         raise DatabaseError(f"table {table!r} holds coordinates of the wrong length "
                             f"(expected {n_dims} float32 per point)")
-    coords = np.frombuffer(blob, dtype=np.float32).reshape(len(rows), n_dims)
-    return ids, keys, coords
+    order = np.lexsort((ids, keys))
+    coords = np.frombuffer(blob, dtype=np.float32).reshape(len(rows), n_dims)[order]
+    return ids[order], keys[order], coords
 
 
 class BTreeIndex:
@@ -112,12 +115,13 @@ class BTreeIndex:
         R, sections per coordinate.
     section_width : float or array-like or None, default None
         L, see :class:`~.quantiser.Quantiser`.
-    leaf_size : int, default 256
+    leaf_size : int, default 1024
         Rows of a key range scanned with one matrix product: fewer rows bound
         tighter, more rows take fewer steps.
-    n_head : int, default 16
-        Leading coordinates whose box bounds a key range (the rest are
-        bounded by their norm); not stored, a search setting.
+    n_head : int, default 48
+        Leading coordinates whose box bounds a key range, and whose partial
+        distance bounds each point (the rest are bounded by their norm); not
+        stored, a search setting.
     path : str, default ":memory:"
         SQLite file that holds the B-tree when the index is built on its own
         (it must not exist yet). A :class:`~.database.MotionDatabase` stores
@@ -133,8 +137,8 @@ class BTreeIndex:
         Coordinates in key order.
     """
 
-    def __init__(self, n_digits=8, n_sections=8, section_width=None, leaf_size=256,
-                 path=":memory:", n_head=16):
+    def __init__(self, n_digits=8, n_sections=8, section_width=None, leaf_size=1024,
+                 path=":memory:", n_head=48):
         self.n_digits = n_digits
         self.n_sections = n_sections
         self.section_width = section_width

@@ -101,8 +101,8 @@ class Quantiser:
     def digits(self, Y):
         """Section number of each leading coordinate, int64 array of shape (n, n_digits_)."""
         self._check_fitted()
-        Y = np.asarray(Y, dtype=np.float64)
-        raw = np.floor((Y[:, :self.n_digits_] - self.origin_) / self.width_)
+        lead = np.asarray(Y)[:, :self.n_digits_].astype(np.float64)   # not all of Y: 1e6 × d
+        raw = np.floor((lead - self.origin_) / self.width_)
         return np.clip(raw, 0, self.n_sections_ - 1).astype(np.int64)
 
     def keys(self, Y):

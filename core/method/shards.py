@@ -18,7 +18,6 @@ no camera of any shard saw move are refused by name.
 import json
 import pathlib
 import sqlite3
-from dataclasses import asdict
 
 import numpy as np
 
@@ -92,7 +91,7 @@ def write_shard(path, shard):
                                  f"clip INTEGER, view INTEGER, {', '.join(ENTRY_COLUMNS)})")
                     conn.executemany(
                         f"INSERT INTO entries VALUES ({', '.join('?' * (4 + len(ENTRY_COLUMNS)))})",
-                        [(i, *map(int, w), *(asdict(e)[c] for c in ENTRY_COLUMNS))
+                        [(i, *map(int, w), *(e._asdict()[c] for c in ENTRY_COLUMNS))
                          for i, (w, e) in enumerate(zip(shard.work, shard.entries))])
                     write_row_blocks(conn, "templates", shard.templates, "<f4")
             finally:
