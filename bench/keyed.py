@@ -185,7 +185,7 @@ def feet_rows(performances):
 
 def _feet_of(skeleton, mapping, performances, lock):
     """(slip share of travel, depth under the floor m, skate cm/frame, stance off floor m)."""
-    from eigenmotion.core.transfer.avatar_to_character import soles_of, target_joints, transfer
+    from eigenmotion.core.transfer.avatar_to_character import soles_of, target_joints, transfer, travel_bone
     from eigenmotion.core.transfer.foot_lock import stance_slip, stances
 
     index = {n: i for i, n in enumerate(skeleton.names)}
@@ -196,7 +196,7 @@ def _feet_of(skeleton, mapping, performances, lock):
     for perf in performances:
         rot, offset = transfer(perf.deltas, perf.root, skeleton, mapping, facing=perf.facing,
                                floor=perf.root[:, :2] - perf.root[0, :2], lock_feet=lock)
-        joints = target_joints(skeleton, rot, offset, mapped["Hips"])
+        joints = target_joints(skeleton, rot, offset, travel_bone(skeleton, mapped))
         hips = joints[:, mapped["Hips"], :2]
         for side, spans in stances(perf.deltas, perf.root).items():
             sole = soles_of(skeleton, mapped)(side, rot, joints)

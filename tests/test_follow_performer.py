@@ -405,3 +405,40 @@ def test_a_fall_is_not_moved_without_a_seen_figure_or_a_height_change():
     assert lined_up_start(fall, 1.0, None, 80, 50, 110, 30.0) == 80
     wave = build_clip("wave_one_hand")                               # its height hardly changes
     assert lined_up_start(wave, 1.0, np.ones(200), 80, 50, 110, 30.0) == 80
+
+
+def test_legs_that_hang_from_a_bone_above_the_hips_travel_with_them():
+    """Quaternius' Adventurer hangs its thighs from Root, not from the hips: the travel
+    moves the bone both hang from, so the legs walk with the body and stand on the floor."""
+    from eigenmotion.core.transfer.avatar_to_character import (
+        TARGET_MAPS,
+        TargetSkeleton,
+        target_joints,
+        transfer,
+        travel_bone,
+    )
+
+    plain = _avatar_as_target()
+    hips = plain.names.index("Hips")
+    names = ("Root",) + plain.names
+    parents = [-1] + [p + 1 for p in plain.parents]
+    parents[hips + 1] = 0
+    for leg in ("UpperLeg.L", "UpperLeg.R"):
+        parents[names.index(leg)] = 0
+    heads = np.vstack([plain.heads[hips] * [1, 1, 0], plain.heads])
+    rooted = TargetSkeleton(names, tuple(parents), heads)
+    clip = build_clip("walk")
+    mapping = TARGET_MAPS["eigenmotion"]
+    for target, travel in ((plain, "Hips"), (rooted, "Root")):
+        index = {n: i for i, n in enumerate(target.names)}
+        bone = travel_bone(target, {a: index[t] for a, t in mapping.items() if t in index})
+        assert target.names[bone] == travel
+        rot, offset = transfer(clip.deltas, clip.root, target, mapping, lock_feet=False)
+        joints = target_joints(target, rot, offset, bone)
+        feet = [index["Foot.L"], index["Foot.R"]]
+        travelled = joints[-1, index["Hips"], :2] - joints[0, index["Hips"], :2]
+        assert np.linalg.norm(travelled) > 1.0
+        walked = joints[-1, feet, :2].mean(axis=0) - joints[0, feet, :2].mean(axis=0)
+        np.testing.assert_allclose(walked, travelled, atol=0.15)
+        lowest = joints[:, feet, 2].min(axis=1)
+        np.testing.assert_allclose(lowest, target.heads[feet, 2].min(), atol=1e-6)

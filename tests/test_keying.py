@@ -16,7 +16,9 @@ from eigenmotion.core.avatar.motion_library import build_clip
 
 AVATARS = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "avatars"
 RIGS = {"quaternius": ("quaternius/modular_men_Casual.glb", "unity_quaternius"),
-        "cesium_man": ("CesiumMan.glb", "cesium_man")}
+        "cesium_man": ("CesiumMan.glb", "cesium_man"),
+        # Its thighs hang from Root, not from the hips.
+        "quaternius_woman": ("quaternius/modular_women_Adventurer.glb", "unity_quaternius")}
 
 
 RIG_SCRIPT = """
@@ -98,8 +100,8 @@ def test_library_motion_keys_onto_other_rigs(blend, rig, motion):
     assert key == RIGS[rig][1] and arm.animation_data.action == action
     frames = range(1, clip.n_frames + 1, 4)
     moved = moving_bones(arm, frames)
-    legs = {"quaternius": "LowerLeg.L", "cesium_man": "leg_joint_L_2"}[rig]
-    arms = {"quaternius": "UpperArm.R", "cesium_man": "Skeleton_arm_joint_R"}[rig]
+    legs = {"cesium_man": "leg_joint_L_2"}.get(rig, "LowerLeg.L")
+    arms = {"cesium_man": "Skeleton_arm_joint_R"}.get(rig, "UpperArm.R")
     assert legs in moved and arms in moved
     floors = []
     for f in frames:
@@ -449,7 +451,7 @@ def test_a_user_action_loops_when_blender_calls_it_cyclic(blend, cyclic):
 
 
 @pytest.mark.parametrize("rig,scale", [("quaternius", 1.0), ("quaternius", 0.5),
-                                       ("cesium_man", 1.0)])
+                                       ("cesium_man", 1.0), ("quaternius_woman", 1.0)])
 def test_bvh_export_is_y_up_metres_and_blender_reads_it_back_in_place(blend, tmp_path, rig, scale):
     """Oracle: Blender's own BVH importer, with its defaults, puts every joint back where the
     keyed character had it. The Quaternius rig is an armature object scaled by 100
@@ -475,15 +477,18 @@ def test_bvh_export_is_y_up_metres_and_blender_reads_it_back_in_place(blend, tmp
     bpy.ops.import_anim.bvh(filepath=str(out))       # Blender's defaults: Y up, -Z forward
     imported = bpy.context.object
     assert imported is not arm and imported.type == "ARMATURE"
+    hips, foot = {"quaternius": ("Hips", "Foot.L"), "quaternius_woman": ("Hips", "Foot.L"),
+                  "cesium_man": ("Skeleton_torso_joint_1", "leg_joint_L_5")}[rig]
     for f, want in before.items():
         got = joints(imported, f)
         shared = [n for n in want if n in got]
-        assert len(shared) >= 15
+        assert len(shared) >= 15 and foot in shared      # the legs are in the file
         err = max(np.linalg.norm(got[n] - want[n]) for n in shared)
         assert err < 0.01 * scale, (f, err)     # within a centimetre at the fingertips
-    hips = {"quaternius": "Hips", "cesium_man": "Skeleton_torso_joint_1"}[rig]
     travelled = np.linalg.norm(before[37][hips] - before[1][hips])
     assert travelled > 0.5 * scale      # the walk's travel is in the file, not lost
+    walked = np.linalg.norm(before[37][foot] - before[1][foot])
+    assert walked == pytest.approx(travelled, abs=0.15 * scale)   # the legs walk with the body
 
 
 @pytest.mark.parametrize("settings,message", [

@@ -15,24 +15,32 @@ import numpy as np
 from ...core.errors import InputError
 from ...core.rotations import orthonormal
 from ...core.safe_write import BVH_FILE, check_output, write_text
-from ...core.transfer.avatar_to_character import TARGET_MAPS, detect_target_map
+from ...core.transfer.avatar_to_character import TARGET_MAPS, TargetSkeleton, detect_target_map, travel_bone
 from ...core.transfer.bvh_write import bvh_text
 from .keying import armature_named
 
 
 def _hips_tree(arm):
-    """Bones (parents first) of the character's hips and everything under them.
+    """Bones (parents first) of the bone the travel moves and everything under them.
 
-    The hips are the BVH root, the one joint with position channels: a static
-    bone above them (a glTF rig's "Root") would leave the travel to a joint
-    that cannot carry it. The first bone stands in for rigs no preset maps.
+    That bone (:func:`~...core.transfer.avatar_to_character.travel_bone`: the hips, or
+    the bone the hips and the thighs both hang from) is the BVH root, the one joint
+    with position channels: a static bone above it (a glTF rig's "Root") would leave
+    the travel to a joint that cannot carry it, and a subtree of the hips alone would
+    lose legs that hang from "Root". The first bone stands in for rigs no preset maps.
     """
-    names = {b.name for b in arm.data.bones}
+    bones = list(arm.data.bones)
+    index = {b.name: i for i, b in enumerate(bones)}
     try:
-        hips = arm.data.bones[TARGET_MAPS[detect_target_map(names)]["Hips"]]
+        mapping = TARGET_MAPS[detect_target_map(set(index))]
     except InputError:
-        hips = arm.data.bones[0]
-    tree = [hips]
+        top = bones[0]
+    else:
+        parents = tuple(index[b.parent.name] if b.parent else -1 for b in bones)
+        skeleton = TargetSkeleton(tuple(index), parents, np.zeros((len(bones), 3)))
+        top = bones[travel_bone(skeleton, {a: index[t] for a, t in mapping.items()
+                                           if t in index})]
+    tree = [top]
     for bone in tree:
         tree.extend(bone.children)
     return tree

@@ -10,7 +10,13 @@ import numpy as np
 
 from ...core.errors import InputError
 from ...core.rotations import local_quaternions, orthonormal
-from ...core.transfer.avatar_to_character import TARGET_MAPS, TargetSkeleton, detect_target_map, transfer
+from ...core.transfer.avatar_to_character import (
+    TARGET_MAPS,
+    TargetSkeleton,
+    detect_target_map,
+    transfer,
+    travel_bone,
+)
 from . import rigify_controls
 from .action_api import assign_action, new_fcurve_maker, set_keys
 
@@ -125,8 +131,8 @@ def key_motion_on(arm, deltas, root, mapping=None, action_name=CAPTURE_ACTION, f
 
 
 def _bone_channels(arm, skeleton, mapping, rot_a, rest, offset_a):
-    """(bone, property, values (T, k)) of the mapped bones: their quaternions, and the hips'
-    location."""
+    """(bone, property, values (T, k)) of the mapped bones: their quaternions, and the
+    location of the bone the travel moves (the hips, or what hips and legs hang from)."""
     keyed = set(mapping.values())
     # What each bone will actually do: its own rotation if keyed, else its parent's
     # (an unkeyed bone keeps its rest pose relative to the parent; a root stays put).
@@ -145,8 +151,9 @@ def _bone_channels(arm, skeleton, mapping, rot_a, rest, offset_a):
         local = local_quaternions(rot_a[:, i], actual[:, p] if p >= 0 else None, rest[i])
         arm.pose.bones[bone.name].rotation_mode = "QUATERNION"
         channels.append((bone.name, "rotation_quaternion", local))
-    hips = mapping["Hips"]
-    channels.append((hips, "location", offset_a @ rest[skeleton.names.index(hips)]))
+    index = {n: i for i, n in enumerate(skeleton.names)}
+    travel = travel_bone(skeleton, {a: index[t] for a, t in mapping.items() if t in index})
+    channels.append((skeleton.names[travel], "location", offset_a @ rest[travel]))
     return channels
 
 

@@ -20,6 +20,7 @@ from ..rotations import rotation_between, unit, yaw_rotation
 from .foot_lock import lock_stance_feet, stances
 
 __all__ = ["TARGET_MAPS", "TargetSkeleton", "detect_target_map", "transfer", "target_joints", "soles_of",
+           "travel_bone",
            "save_bone_map",
            "load_bone_map"]
 
@@ -211,7 +212,8 @@ def transfer(deltas, root, target, mapping, facing=None, floor=None, lock_feet=T
     if floor is not None:
         root = np.concatenate([np.zeros((T, 2)), root[:, 2:]], axis=1)
     offset = (root @ turn.T) * scale
-    offset[:, 2] += _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale)
+    travel = travel_bone(target, mapped)
+    offset[:, 2] += _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale, travel)
     if facing is not None:
         # Turn the performance, frame by frame, about the vertical through the hips.
         front = yaw - np.pi / 2          # the target's rest front (its -y turned by `turn`)
@@ -224,7 +226,7 @@ def transfer(deltas, root, target, mapping, facing=None, floor=None, lock_feet=T
     legs = {s: (mapped[f"UpperLeg.{s}"], mapped[f"LowerLeg.{s}"], mapped[f"Foot.{s}"])
             for s in "LR" if f"Foot.{s}" in mapped}
     if lock_feet and legs:
-        lock_stance_feet(lambda r: target_joints(target, r, offset, mapped["Hips"]), rot,
+        lock_stance_feet(lambda r: target_joints(target, r, offset, travel), rot,
                          offset, legs, stances(deltas, root), soles_of(target, mapped))
         _inherit(rot, target.parents, set(by_target))
     return rot, offset
@@ -252,7 +254,7 @@ def _inherit(rot, parents, mapped):
             rot[:, i] = rot[:, p] if p >= 0 else np.eye(3)
 
 
-def _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale):
+def _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale, travel):
     """How far (T,) to raise the target so its soles are where the avatar's are: on the
     floor when the avatar stands, as high as its soles when it jumps.
 
@@ -260,7 +262,7 @@ def _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale):
     (``target.soles``), so its own foot shape decides, whatever the avatar's is;
     a target without skin data is held by its lowest foot joint.
     """
-    joints = target_joints(target, rot, offset, mapped["Hips"])
+    joints = target_joints(target, rot, offset, travel)
     pts, radii = rig.probe_points(deltas, heads, tails)
     avatar_soles = (pts[:, :rig.FOOT_PROBES, 2] - radii[:rig.FOOT_PROBES]).min(axis=1)
     posed = [p for p in (soles_of(target, mapped)(s, rot, joints) for s in "LR") if p is not None]
@@ -276,8 +278,29 @@ def _sole_lift(target, rot, offset, mapped, deltas, heads, tails, scale):
     return rest_lowest + np.maximum(avatar_soles, 0.0) * scale - lowest
 
 
+def travel_bone(target, mapped):
+    """Index of the target bone the performance's travel moves (and capture keys its
+    location on): the hips, or, where the legs do not hang from them, the nearest bone
+    that the hips and both thighs hang from. Quaternius' Adventurer hangs its thighs
+    from ``Root``: moved by its hips, its body walked away and its legs stayed behind
+    (its soles 8 cm off the floor, slipping 137 % of the travel)."""
+    def chain(i):
+        out = []
+        while i >= 0:
+            out.append(i)
+            i = target.parents[i]
+        return out
+
+    hips = mapped["Hips"]
+    common = chain(hips)
+    for leg in (mapped[b] for b in ("UpperLeg.L", "UpperLeg.R") if b in mapped):
+        common = [i for i in common if i in set(chain(leg))]
+    return common[0] if common else hips
+
+
 def target_joints(target, rot, hips_offset, hips):
-    """World joint positions (T, n, 3) of the target posed by ``rot`` and the hips offset."""
+    """World joint positions (T, n, 3) of the target posed by ``rot`` and the travel
+    ``hips_offset`` of bone ``hips`` (:func:`travel_bone`) and all that hangs from it."""
     T = rot.shape[0]
     out = np.empty((T, len(target.names), 3))
     for i in range(len(target.names)):
