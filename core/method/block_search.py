@@ -27,9 +27,9 @@ are ranked by the fast ‖p‖² − 2p·q + ‖q‖² expansion and re-ranked i
 
 import numpy as np
 
-__all__ = ["BlockSearch"]
+__all__ = ["BlockSearch", "SHORTLIST", "rerank"]
 
-_SHORTLIST = 16     # extra candidates kept for the float64 re-rank
+SHORTLIST = 16      # extra candidates kept for the float64 re-rank
 _QUERY_BATCH = 256  # queries worked together (their bounds: batch × blocks floats)
 
 
@@ -57,7 +57,6 @@ class BlockSearch:
         self.sq_norms = np.einsum("ij,ij->i", coords, coords, dtype=np.float64).astype(np.float32)
         self.head_sq = np.einsum("ij,ij->i", head, head, dtype=np.float64).astype(np.float32)
         tail_norms = np.sqrt(np.einsum("ij,ij->i", tail, tail, dtype=np.float64))
-        self.tail_norms = tail_norms.astype(np.float32)
         self.box_lo = np.minimum.reduceat(head, self.starts, axis=0)
         self.box_hi = np.maximum.reduceat(head, self.starts, axis=0)
         self.tail_lo = np.minimum.reduceat(tail_norms, self.starts)
@@ -66,9 +65,8 @@ class BlockSearch:
     @property
     def nbytes(self):
         """Memory this search adds to the points (norms and block bounds)."""
-        return sum(a.nbytes for a in (self.sq_norms, self.head_sq, self.tail_norms, self.box_lo,
-                                      self.box_hi, self.tail_lo, self.tail_hi, self.starts,
-                                      self.ends))
+        return sum(a.nbytes for a in (self.sq_norms, self.head_sq, self.box_lo, self.box_hi,
+                                      self.tail_lo, self.tail_hi, self.starts, self.ends))
 
     def bounds(self, queries):
         """Squared lower bounds (nq, n_blocks) float32 from each query to each block."""
@@ -102,7 +100,7 @@ class BlockSearch:
         np.put_along_axis(rank, np.argsort(bounds, axis=1, kind="stable"),
                           np.arange(n_blocks)[None, :], axis=1)
         block_order = np.argsort(bounds.min(axis=0), kind="stable")
-        best = _Shortlist(queries, min(k + _SHORTLIST, self.coords.shape[0]), k)
+        best = _Shortlist(queries, min(k + SHORTLIST, self.coords.shape[0]), k)
         first = min(seed_blocks if budget is None else budget, n_blocks)
         self._scan(queries, best, rank < first, block_order)
         if budget is None:
@@ -115,7 +113,6 @@ class BlockSearch:
         distance so far is not under the block's bound nor under every point's own bound."""
         h = self.n_head
         q_head_sq = np.einsum("ij,ij->i", queries[:, :h], queries[:, :h])
-        q_tail = np.sqrt(np.maximum(np.einsum("ij,ij->i", queries, queries) - q_head_sq, 0))
         for b in block_order:
             mask = allowed[:, b]
             if bounds is not None:
@@ -125,13 +122,13 @@ class BlockSearch:
                 continue
             lo, hi = self.starts[b], self.ends[b]
             if bounds is not None:
-                who = who[self._points_may_beat(queries, who, lo, hi, q_head_sq, q_tail, best)]
+                who = who[self._points_may_beat(queries, who, lo, hi, q_head_sq, best)]
                 if who.size == 0:
                     continue
             approx = self.sq_norms[None, lo:hi] - 2.0 * (queries[who] @ self.coords[lo:hi].T)
             best.merge(who, approx, lo)
 
-    def _points_may_beat(self, queries, who, lo, hi, q_head_sq, q_tail, best):
+    def _points_may_beat(self, queries, who, lo, hi, q_head_sq, best):
         """Which of the queries ``who`` have a point of rows lo:hi whose own bound — its
         distance over the leading n_head coordinates, a third of the work of the full
         distance — is under their k-th distance."""
@@ -164,9 +161,8 @@ class _Shortlist:
         cand_d = np.concatenate([self.partial[who], approx], axis=1)
         cand_r = np.concatenate([self.rows[who], np.broadcast_to(
             np.arange(offset, offset + approx.shape[1]), approx.shape)], axis=1)
-        keep = np.argpartition(cand_d, self.size - 1, axis=1)[:, :self.size] \
-            if cand_d.shape[1] > self.size else slice(None)
-        if not isinstance(keep, slice):
+        if cand_d.shape[1] > self.size:
+            keep = np.argpartition(cand_d, self.size - 1, axis=1)[:, :self.size]
             cand_d, cand_r = np.take_along_axis(cand_d, keep, 1), np.take_along_axis(cand_r, keep, 1)
         self.partial[who], self.rows[who] = cand_d, cand_r
         if cand_d.shape[1] >= self.k:
@@ -176,15 +172,23 @@ class _Shortlist:
 
     def exact(self, coords, k):
         """Float64 re-rank: squared distances (nq, k) and rows (nq, k)."""
-        found = self.rows >= 0
-        safe = np.where(found, self.rows, 0)
-        diff = coords[safe].astype(np.float64) - self.queries[:, None, :].astype(np.float64)
-        sq = np.where(found, np.einsum("ijk,ijk->ij", diff, diff), np.inf)
-        order = np.argsort(sq, axis=1, kind="stable")[:, :k]
-        dist = np.take_along_axis(sq, order, 1)
-        rows = np.where(np.isfinite(dist), np.take_along_axis(self.rows, order, 1), -1)
-        if dist.shape[1] < k:
-            pad = k - dist.shape[1]
-            dist = np.pad(dist, ((0, 0), (0, pad)), constant_values=np.inf)
-            rows = np.pad(rows, ((0, 0), (0, pad)), constant_values=-1)
-        return dist, rows
+        return rerank(coords, self.queries, self.rows, k)
+
+
+def rerank(points, queries, rows, k):
+    """The k nearest of each query's candidate ``rows`` (nq, m) of ``points`` by float64
+    distance — the fast ‖p‖² − 2p·q expansion cancels badly for near neighbours, so it
+    only shortlists. Returns squared distances (nq, k) float64 and rows (nq, k) int64;
+    candidates ``-1`` and missing neighbours are ``inf`` and ``-1``."""
+    found = rows >= 0
+    safe = np.where(found, rows, 0)
+    diff = points[safe].astype(np.float64) - queries[:, None, :].astype(np.float64)
+    sq = np.where(found, np.einsum("ijk,ijk->ij", diff, diff), np.inf)
+    order = np.argsort(sq, axis=1, kind="stable")[:, :k]
+    dist = np.take_along_axis(sq, order, 1)
+    best = np.where(np.isfinite(dist), np.take_along_axis(rows, order, 1), -1)
+    if dist.shape[1] < k:
+        pad = k - dist.shape[1]
+        dist = np.pad(dist, ((0, 0), (0, pad)), constant_values=np.inf)
+        best = np.pad(best, ((0, 0), (0, pad)), constant_values=-1)
+    return dist, best

@@ -9,8 +9,8 @@ one contiguous key range.
 Why the search goes beyond the patent's lookup: looking up only the query's
 own cell misses the true nearest point whenever it lies across a section
 boundary, and with many digits most cells are empty. :meth:`BTreeIndex.search`
-instead works the points in key order — a copy read with one ``ORDER BY key``
-scan at load, exactly as the B-tree stores them — as key ranges of
+instead works the points in key order — a copy read at load and sorted by key,
+the order the B-tree stores them in — as key ranges of
 ``leaf_size`` rows, each with a lower bound on the distance from a query to
 anything inside it: all queries of a clip at once, a matrix product per key
 range, and only the ranges whose bound is under the k-th distance found (see
@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import DatabaseError, InputError, NotFittedError
 from ..validation import as_float_matrix, check_positive_int
-from .block_search import BlockSearch
+from .block_search import SHORTLIST, BlockSearch, rerank
 from .quantiser import Quantiser
 
 __all__ = ["BTreeIndex", "brute_force_search"]
@@ -61,9 +61,8 @@ def brute_force_search(points, queries, k=1, ids=None):
     k = check_positive_int(k, "k")
     labels = np.arange(P.shape[0], dtype=np.int64) if ids is None else np.asarray(ids, np.int64)
     kk = min(k, P.shape[0])
-    # Candidates from the fast ‖p‖² − 2p·q expansion, then exact float64 re-ranking:
-    # the expansion cancels badly for near neighbours, so it only shortlists.
-    shortlist = min(P.shape[0], kk + 16)
+    # Candidates from the fast ‖p‖² − 2p·q expansion, then the float64 re-rank.
+    shortlist = min(P.shape[0], kk + SHORTLIST)
     pn = np.einsum("ij,ij->i", P, P)
     dist_out = np.full((Q.shape[0], k), np.inf, dtype=np.float32)
     ids_out = np.full((Q.shape[0], k), -1, dtype=np.int64)
@@ -71,11 +70,9 @@ def brute_force_search(points, queries, k=1, ids=None):
         q = Q[start:start + 256]
         approx = pn[None, :] - 2.0 * (q @ P.T)
         cand = np.argpartition(approx, shortlist - 1, axis=1)[:, :shortlist]
-        diff = P[cand].astype(np.float64) - q[:, None, :].astype(np.float64)
-        exact = np.einsum("ijk,ijk->ij", diff, diff)
-        order = np.argsort(exact, axis=1, kind="stable")[:, :kk]
-        dist_out[start:start + len(q), :kk] = np.sqrt(np.take_along_axis(exact, order, 1))
-        ids_out[start:start + len(q), :kk] = labels[np.take_along_axis(cand, order, 1)]
+        sq, rows = rerank(P, q, cand, kk)
+        dist_out[start:start + len(q), :kk] = np.sqrt(sq)
+        ids_out[start:start + len(q), :kk] = labels[rows]
     return dist_out, ids_out
 
 
