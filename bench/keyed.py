@@ -188,8 +188,7 @@ def _feet_of(skeleton, mapping, performances, lock):
     from eigenmotion.core.transfer.avatar_to_character import soles_of, target_joints, transfer, travel_bone
     from eigenmotion.core.transfer.foot_lock import stance_slip, stances
 
-    index = {n: i for i, n in enumerate(skeleton.names)}
-    mapped = {a: index[t] for a, t in mapping.items() if t in index}
+    mapped = skeleton.mapped(mapping)
     floor_z = min(float(p[:, 2].min()) for _, p in skeleton.soles)
     slipped = travelled = under = 0.0
     frames, off = 0, []

@@ -431,7 +431,7 @@ def test_legs_that_hang_from_a_bone_above_the_hips_travel_with_them():
     mapping = TARGET_MAPS["eigenmotion"]
     for target, travel in ((plain, "Hips"), (rooted, "Root")):
         index = {n: i for i, n in enumerate(target.names)}
-        bone = travel_bone(target, {a: index[t] for a, t in mapping.items() if t in index})
+        bone = travel_bone(target, target.mapped(mapping))
         assert target.names[bone] == travel
         rot, offset = transfer(clip.deltas, clip.root, target, mapping, lock_feet=False)
         joints = target_joints(target, rot, offset, bone)

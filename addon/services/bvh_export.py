@@ -15,9 +15,9 @@ import numpy as np
 from ...core.errors import InputError
 from ...core.rotations import orthonormal
 from ...core.safe_write import BVH_FILE, check_output, write_text
-from ...core.transfer.avatar_to_character import TARGET_MAPS, TargetSkeleton, detect_target_map, travel_bone
+from ...core.transfer.avatar_to_character import TARGET_MAPS, detect_target_map, travel_bone
 from ...core.transfer.bvh_write import bvh_text
-from .keying import armature_named
+from .keying import armature_named, target_skeleton
 
 
 def _hips_tree(arm):
@@ -30,16 +30,13 @@ def _hips_tree(arm):
     lose legs that hang from "Root". The first bone stands in for rigs no preset maps.
     """
     bones = list(arm.data.bones)
-    index = {b.name: i for i, b in enumerate(bones)}
     try:
-        mapping = TARGET_MAPS[detect_target_map(set(index))]
+        mapping = TARGET_MAPS[detect_target_map({b.name for b in bones})]
     except InputError:
         top = bones[0]
     else:
-        parents = tuple(index[b.parent.name] if b.parent else -1 for b in bones)
-        skeleton = TargetSkeleton(tuple(index), parents, np.zeros((len(bones), 3)))
-        top = bones[travel_bone(skeleton, {a: index[t] for a, t in mapping.items()
-                                           if t in index})]
+        skeleton = target_skeleton(arm)[0]
+        top = bones[travel_bone(skeleton, skeleton.mapped(mapping))]
     tree = [top]
     for bone in tree:
         tree.extend(bone.children)

@@ -151,8 +151,7 @@ def _bone_channels(arm, skeleton, mapping, rot_a, rest, offset_a):
         local = local_quaternions(rot_a[:, i], actual[:, p] if p >= 0 else None, rest[i])
         arm.pose.bones[bone.name].rotation_mode = "QUATERNION"
         channels.append((bone.name, "rotation_quaternion", local))
-    index = {n: i for i, n in enumerate(skeleton.names)}
-    travel = travel_bone(skeleton, {a: index[t] for a, t in mapping.items() if t in index})
+    travel = travel_bone(skeleton, skeleton.mapped(mapping))
     channels.append((skeleton.names[travel], "location", offset_a @ rest[travel]))
     return channels
 

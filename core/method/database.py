@@ -238,7 +238,7 @@ class MotionDatabase:
         conn.executemany(
             f"INSERT INTO entries (id, {', '.join(ENTRY_COLUMNS)}) "
             f"VALUES ({', '.join('?' * (len(ENTRY_COLUMNS) + 1))})",
-            [(i, *(e._asdict()[c] for c in ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
+            [(i, *(getattr(e, c) for c in ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
         coords = self.coordinates()
         write_points(conn, "points", np.arange(len(self.entries)), q.keys(coords), coords)
 

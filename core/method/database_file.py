@@ -297,10 +297,11 @@ def collector_paused():
 def stored_templates(conn, meta, tables, stored, n_entries, template, path):
     """The file's templates as rows (read when needed, see :mod:`.stored_rows`), or None:
     in blocks of their own table, or (files written before) one blob in ``arrays``."""
-    if "templates" in tables:
+    if "templates" in tables:   # its blocks are checked to hold these rows
         block_rows = meta_field(meta, "templates.block_rows", path, int, 1)
-        stored = check_row_blocks(conn, "templates", (n_entries, template.n_features),
-                                  block_rows, "<f2", path, "motion database")
+        return TemplateRows(template.n_features, [check_row_blocks(
+            conn, "templates", (n_entries, template.n_features), block_rows, "<f2", path,
+            "motion database")])
     if stored is None:
         return None
     shape = (stored.n_rows, stored.n_features) if isinstance(stored, StoredRows) else stored.shape

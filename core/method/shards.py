@@ -91,7 +91,7 @@ def write_shard(path, shard):
                                  f"clip INTEGER, view INTEGER, {', '.join(ENTRY_COLUMNS)})")
                     conn.executemany(
                         f"INSERT INTO entries VALUES ({', '.join('?' * (4 + len(ENTRY_COLUMNS)))})",
-                        [(i, *map(int, w), *(e._asdict()[c] for c in ENTRY_COLUMNS))
+                        [(i, *map(int, w), *(getattr(e, c) for c in ENTRY_COLUMNS))
                          for i, (w, e) in enumerate(zip(shard.work, shard.entries))])
                     write_row_blocks(conn, "templates", shard.templates, "<f4")
             finally:

@@ -103,8 +103,7 @@ class TemplateRows:
             n = _rows_of(part)
             for start in range(0, n, rows):
                 stop = min(n, start + rows)
-                block = part[start:stop] if isinstance(part, np.ndarray) else part.read(start, stop)
-                yield block.astype(dtype)
+                yield _read(part, start, stop).astype(dtype)
 
     def slice(self, start, stop, dtype=np.float32):
         """Rows ``start`` to ``stop`` (exclusive) as one ``dtype`` array."""
@@ -113,8 +112,7 @@ class TemplateRows:
             n = _rows_of(part)
             lo, hi = max(start - offset, 0), min(stop - offset, n)
             if lo < hi:
-                out.append((part[lo:hi] if isinstance(part, np.ndarray) else part.read(lo, hi))
-                           .astype(dtype))
+                out.append(_read(part, lo, hi).astype(dtype))
             offset += n
         return np.concatenate(out) if out else np.empty((0, self.n_features), dtype=dtype)
 
@@ -151,6 +149,11 @@ class TemplateRows:
                 writer.append(block[inside])
             offset += block.shape[0]
         return writer.finish()
+
+
+def _read(part, start, stop):
+    """Rows start:stop of one part: an array (or memory map), or a file that reads them."""
+    return part[start:stop] if isinstance(part, np.ndarray) else part.read(start, stop)
 
 
 def _rows_of(part):

@@ -120,6 +120,11 @@ class TargetSkeleton:
             return min(float(points[:, 2].min()) for _, points in self.soles)
         return float(self.heads[:, 2].min())
 
+    def mapped(self, mapping):
+        """{avatar bone: index of its target bone} for the bones ``mapping`` finds here."""
+        index = {n: i for i, n in enumerate(self.names)}
+        return {a: index[t] for a, t in mapping.items() if t in index}
+
 
 def detect_target_map(bone_names):
     """Name of the preset that maps the most avatar bones onto ``bone_names``.
@@ -171,8 +176,7 @@ def transfer(deltas, root, target, mapping, facing=None, floor=None, lock_feet=T
     hips_offset : ndarray, shape (T, 3)
         World translation of the target's hips joint from its rest position.
     """
-    index = {n: i for i, n in enumerate(target.names)}
-    mapped = {a: index[t] for a, t in mapping.items() if t in index}
+    mapped = target.mapped(mapping)
     missing = [b for b in _REQUIRED if b not in mapped]
     if missing:
         raise InputError(f"the bone map finds no target bone for {', '.join(missing)}")
@@ -294,7 +298,8 @@ def travel_bone(target, mapped):
     hips = mapped["Hips"]
     common = chain(hips)
     for leg in (mapped[b] for b in ("UpperLeg.L", "UpperLeg.R") if b in mapped):
-        common = [i for i in common if i in set(chain(leg))]
+        holds = set(chain(leg))
+        common = [i for i in common if i in holds]
     return common[0] if common else hips
 
 
