@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-keyed bench-long-take bench-shards default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
+.PHONY: setup test demo bench bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-capture-params bench-footage bench-keyed bench-long-take bench-shards default-db lint clean assets docs extension smoke-versions smoke-4.2 smoke-4.5
 
 setup: $(STAMP)
 
@@ -56,7 +56,7 @@ demo: setup
 BENCH_OUT := build/bench
 BENCH_LOG := grep --line-buffered -Ev '^([0-9]{2}:[0-9]{2}\.[0-9]{3} |EGL Error)' | tee
 
-bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-footage bench-keyed bench-long-take bench-shards
+bench: bench-index bench-template bench-build bench-capture bench-capture-synthetic bench-capture-rendered bench-capture-params bench-footage bench-keyed bench-long-take bench-shards
 	$(PY) -m tools.paste_bench
 
 # Real queries against a million-entry database filmed from ../shared/data/mocap (cached in
@@ -104,6 +104,13 @@ bench-capture-rendered: default-db
 	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.capture_rendered 2>&1 | \
 		grep --line-buffered -Ev 'zero length node|parsing bvh|importing to blender|^Fra:|Saved: |^ Time: |\| INFO: |^[0-9.]*$$' | \
 		$(BENCH_LOG) $(BENCH_OUT)/capture-rendered.txt
+
+# Build options judged on the rendered clips and both Le2i rooms (issue 15); about 20 minutes
+# once the rendered clips are cached (bench-capture-rendered renders them).
+bench-capture-params: bench-capture-rendered
+	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.capture_params 2>&1 | \
+		grep --line-buffered -Ev 'zero length node|parsing bvh|importing to blender|^Fra:|Saved: |^ Time: |\| INFO: |^[0-9.]*$$|^Read |^Info' | \
+		$(BENCH_LOG) $(BENCH_OUT)/capture-params.txt
 
 bench-footage: default-db
 	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.footage_entries 2>&1 | \

@@ -252,8 +252,8 @@ def _add_build(sub):
                    help="sections per key digit")
     b.add_argument("--threshold", type=cli_args.threshold, default="views",
                    help="acceptance distance stored in the database: 'views' calibrates one per "
-                        "motion on the ring (nearest other view of the same motion, 95 %% "
-                        "accepted), "
+                        "motion on the ring (nearest view 30° or more away of the same motion, "
+                        "95 %% accepted), "
                         "'none' accepts every nearest motion, or a distance")
     b.add_argument("--shard", type=cli_args.shard, default=(0, 1), metavar="I/N",
                    help="film only this machine's share of the build (work items I mod N) into "

@@ -48,7 +48,12 @@ class RingParams:
 class IndexParams:
     """Eigenspace and B-tree of a build."""
 
-    n_components: float = 0.95           # explained-variance fraction (< 1) or a count
+    # Explained-variance fraction (< 1) or a count. 0.90 keeps 91 of the default library's
+    # components where 0.95 kept 144: the last ones hold the bundled body's and the ring's
+    # own detail, which no footage shares, and only add to every distance. Chosen on the
+    # rendered and synthetic benchmarks and the Le2i coffee room, confirmed on the home
+    # room (docs/benchmarks.md, "Eigenspace size").
+    n_components: float = 0.90
     n_digits: int = 8                    # B-tree key digits
     n_sections: int = 8                  # sections per key digit
 

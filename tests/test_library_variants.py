@@ -38,13 +38,17 @@ def variants_db(registered, tmp_path_factory):
     return path
 
 
+def _captured(video, db_path):
+    return capture_video(str(video), str(db_path),
+                         plate=cv2.imread(str(video.with_suffix(".plate.png"))))[1]
+
+
 @pytest.mark.parametrize("clip_id", VARIANTS)
 def test_a_variant_is_captured_as_its_motion(blend, variants_db, render_footage, tmp_path,
                                              clip_id):
     video = tmp_path / f"{clip_id}.avi"
     n, still = render_footage(clip_id, video, azimuth=40.0)
-    _, segments, _ = capture_video(str(video), str(variants_db),
-                                   plate=cv2.imread(str(video.with_suffix(".plate.png"))))
+    segments = _captured(video, variants_db)
     span = active_span(clip_id)     # a fall's lying is `still`, not fall
     moving = set(range(still + round(span[0] * FPS), still + round(span[1] * FPS) + 1))
     covered = {}
@@ -53,11 +57,24 @@ def test_a_variant_is_captured_as_its_motion(blend, variants_db, render_footage,
         covered[s.motion] = covered.get(s.motion, 0) + frames
     answer = max(covered, key=covered.get)
     assert answer == motion_spec(clip_id).motion, covered
+
+
+FALLS = tuple(c for c in VARIANTS if motion_spec(c).motion == "fall")
+
+
+@pytest.mark.parametrize("clip_id", FALLS)
+def test_a_fall_keys_a_clip_that_lies_the_way_it_does(blend, variants_db, render_footage,
+                                                      tmp_path, clip_id):
+    """Face down, face up or on the side, seen from the side (azimuth 100°). From near the
+    front or the back a silhouette cannot tell: a fall forward seen from the front is a fall
+    backward seen from behind, mirrored, with its knees bending along the line of sight. At
+    azimuth 40° the fall forward's nearest windows split five to five between the two."""
+    video = tmp_path / f"{clip_id}.avi"
+    render_footage(clip_id, video, azimuth=100.0)
     with MotionDatabase.load(variants_db) as db:
-        keyed = {clip_id_of(db.entries[s.entry_id].action) for s in segments
-                 if s.motion == answer and s.entry_id >= 0}
-    if answer == "fall":   # (a slow walk's nearest entries are the brisk walk's)
-        assert {_lying(c) for c in keyed} == {_lying(clip_id)}, keyed
+        keyed = {clip_id_of(db.entries[s.entry_id].action) for s in _captured(video, variants_db)
+                 if s.motion == "fall" and s.entry_id >= 0}
+    assert keyed and {_lying(c) for c in keyed} == {_lying(clip_id)}, keyed
 
 
 def _lying(clip_id):

@@ -162,6 +162,42 @@ def test_view_thresholds_one_per_motion(known_db):
     assert view_thresholds(X[one_view], [entries[i] for i in one_view]) == {}
 
 
+def _ring_entries(n_azimuths, elevations=(0.0,)):
+    """Entries of one motion around a ring, with coordinates on a circle of radius 1 per
+    elevation: the distance between two views grows with the angle between them."""
+    from eigenmotion.core.method.entry import Entry
+
+    views = [(360.0 * k / n_azimuths, el) for el in elevations for k in range(n_azimuths)]
+    X = np.array([(np.cos(np.radians(az)), np.sin(np.radians(az)), el / 30.0)
+                  for az, el in views])
+    entries = [Entry("walk", "EM_walk", 0, 36, 30.0, az, el) for az, el in views]
+    return X, entries
+
+
+def test_view_thresholds_do_not_shrink_as_the_ring_grows_denser():
+    # Oracle: a view 30° around the circle lies 2 sin(15°) away, whatever the ring's step.
+    chord = 2.0 * np.sin(np.radians(15.0))
+    for n_azimuths in (12, 24, 36):
+        X, entries = _ring_entries(n_azimuths)
+        assert view_thresholds(X, entries)["walk"] == pytest.approx(chord, rel=1e-9)
+    # 30° up is as far as 30° around: a ring of elevations 0, 15, 30 calibrates on both.
+    X, entries = _ring_entries(12, (0.0, 15.0, 30.0))
+    assert view_threshold(X, entries) == pytest.approx(min(chord, 1.0), rel=1e-9)
+    # A ring with no two views 30° apart falls back to each entry's nearest other view.
+    X, entries = _ring_entries(72)
+    X, entries = X[:3], entries[:3]          # 0°, 5° and 10°
+    assert view_threshold(X, entries) == pytest.approx(2.0 * np.sin(np.radians(2.5)), rel=1e-9)
+
+
+def test_view_separation_wraps_around_and_takes_the_larger_step():
+    from eigenmotion.core.method.matcher import view_separation
+
+    assert view_separation((350.0, 0.0), (10.0, 0.0)) == pytest.approx(20.0)
+    assert view_separation((0.0, 0.0), (0.0, 30.0)) == pytest.approx(30.0)
+    assert view_separation((90.0, 0.0), (270.0, 10.0)) == pytest.approx(180.0)
+    assert view_separation([(0.0, 0.0)], [(45.0, 30.0)]).tolist() == [45.0]
+
+
 def test_matcher_applies_the_nearest_motions_own_threshold(known_db, rng):
     import copy
 

@@ -30,6 +30,7 @@ import time
 import numpy as np
 
 from ..errors import DatabaseError, InputError
+from ..params import IndexParams
 from ..safe_write import replacing
 from ..validation import as_float_matrix
 from .database_file import (
@@ -343,8 +344,9 @@ def _motion_thresholds(values):
     return out
 
 
-def build_database(templates, entries, template=None, n_components=0.95, n_digits=8,
-                   n_sections=8, section_width=None, leaf_size=1024, threshold=None):
+def build_database(templates, entries, template=None, n_components=IndexParams.n_components,
+                   n_digits=IndexParams.n_digits, n_sections=IndexParams.n_sections,
+                   section_width=None, leaf_size=1024, threshold=None):
     """Fit the eigenspace and the B-tree index over a set of templates.
 
     Parameters

@@ -9,6 +9,7 @@ template becomes a short vector of eigen-coordinates that can be indexed.
 import numpy as np
 
 from ..errors import InputError, NotFittedError
+from ..params import IndexParams
 from ..validation import as_float_matrix
 
 __all__ = ["Eigenspace"]
@@ -30,7 +31,7 @@ class Eigenspace:
 
     Parameters
     ----------
-    n_components : int or float or None, default 0.95
+    n_components : int or float or None, default :attr:`~..params.IndexParams.n_components`
         Number of eigenvectors to keep. An int keeps that many (at most the
         rank of the data); a float in (0, 1] keeps the fewest whose explained
         variance reaches that fraction; None keeps every non-zero one.
@@ -58,7 +59,7 @@ class Eigenspace:
     same subspace. Arithmetic is float64 inside, float32 at the boundary.
     """
 
-    def __init__(self, n_components=0.95):
+    def __init__(self, n_components=IndexParams.n_components):
         self.n_components = n_components
 
     def _check_n_components(self):

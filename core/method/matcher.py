@@ -20,6 +20,13 @@ __all__ = ["UNKNOWN", "STILL", "Match", "Matcher", "calibrate_threshold", "view_
 
 UNKNOWN = "unknown"
 STILL = "still"
+# How far apart two views must be for one to calibrate the other's threshold (degrees). A
+# threshold says how far footage may lie from the nearest entry, which depends on the
+# person and the camera, not on how finely the ring samples views: calibrated on each
+# entry's nearest *other* view, a denser ring shrank every threshold (the fall's 0.666 ->
+# 0.504 with four elevations) and lost most Le2i falls (docs/benchmarks.md). 30° is the
+# default ring's step, so its thresholds are the same either way.
+CALIBRATION_DEG = 30.0
 
 
 @dataclass(frozen=True)
@@ -187,8 +194,9 @@ def view_threshold(coordinates, entries, quantile=0.95):
     """Acceptance distance calibrated on the database itself, with no footage.
 
     For every entry, the distance to the nearest entry of the same motion
-    filmed from another view (azimuth or elevation): how far a camera between
-    the ring's cameras can land from the ring. The threshold accepts
+    filmed from a view :data:`CALIBRATION_DEG` or more away (azimuth or
+    elevation): how far footage may land from the ring, on a scale that does
+    not shrink as the ring grows denser. The threshold accepts
     ``quantile`` of them (:func:`calibrate_threshold`); a clip farther than
     that from every entry shows no motion the database knows.
 
@@ -237,20 +245,33 @@ def view_thresholds(coordinates, entries, quantile=0.95):
 
 
 def _view_spreads(coordinates, entries):
-    """Motion id → distances of each entry to its motion's nearest entry from another view."""
+    """Motion id → distances of each entry to its motion's nearest entry filmed from a view
+    at least :data:`CALIBRATION_DEG` away (:func:`view_separation`; the nearest other view
+    where the ring has none that far)."""
     X = np.asarray(coordinates, dtype=np.float64)
     if X.ndim != 2 or X.shape[0] != len(entries):
         raise InputError(f"coordinates of shape {X.shape} do not match {len(entries)} entries")
     motions = np.array([e.motion for e in entries])
-    views = np.array([(e.azimuth_deg, e.elevation_deg) for e in entries])
+    views = np.array([(e.azimuth_deg, e.elevation_deg) for e in entries], dtype=np.float64)
     spreads = {}
     for motion in np.unique(motions):
         idx = np.flatnonzero(motions == motion)
         d = np.linalg.norm(X[idx, None, :] - X[None, idx, :], axis=2)
-        other = (views[idx, None, :] != views[None, idx, :]).any(axis=2)
+        apart = view_separation(views[idx, None, :], views[None, idx, :])
+        far = apart >= CALIBRATION_DEG - 1e-6
+        other = far if far.any() else apart > 0
         d = np.where(other, d, np.inf).min(axis=1)
         spreads[str(motion)] = d[np.isfinite(d)]
     return spreads
+
+
+def view_separation(a, b):
+    """Degrees between ring views ``a`` and ``b`` (..., 2) of (azimuth, elevation): the larger
+    of the azimuth difference (wrapped to 0-180) and the elevation difference, so that a
+    camera step of the default ring, 30° around or 30° up, is 30° either way."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    around = np.abs((a[..., 0] - b[..., 0] + 180.0) % 360.0 - 180.0)
+    return np.maximum(around, np.abs(a[..., 1] - b[..., 1]))
 
 
 def _distances(values, name):
