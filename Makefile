@@ -105,7 +105,7 @@ bench-capture-rendered: default-db
 		grep --line-buffered -Ev 'zero length node|parsing bvh|importing to blender|^Fra:|Saved: |^ Time: |\| INFO: |^[0-9.]*$$' | \
 		$(BENCH_LOG) $(BENCH_OUT)/capture-rendered.txt
 
-# Build options judged on the rendered clips and both Le2i rooms (issue 15); about 20 minutes
+# Build options judged on the rendered clips and both Le2i rooms (issue 15); about 25 minutes
 # once the rendered clips are cached (bench-capture-rendered renders them).
 bench-capture-params: bench-capture-rendered
 	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.capture_params 2>&1 | \
