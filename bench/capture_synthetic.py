@@ -10,7 +10,7 @@ ROC AUC of the match distance over its motion's threshold (what the matcher
 accepts on) separating known from left-out motions (1.0: a threshold scale
 exists that answers "unknown" for every left-out clip and no known one).
 
-Usage: python -m bench.capture_synthetic [--azimuths 15 105 195 285]
+Usage: python -m bench.capture_synthetic [--azimuths 15 105 195 285] [--components 0.85]
 """
 
 import argparse
@@ -53,11 +53,12 @@ def answer_of(segments, first, last):
     return answer, cover[answer][1]
 
 
-def run(azimuths, elevation, mode="both"):
+def run(azimuths, elevation, mode="both", n_components=None):
     """Results per threshold scheme: ``{"per motion": rows, "one for all": rows}``.
 
     Each row is ``(motion, azimuth, answer, score)``; "one for all" captures the
     same footage with the database's all-motion threshold for every motion.
+    ``n_components`` replaces the build's eigenspace size (None: the default).
     """
     import bpy
     import cv2
@@ -70,8 +71,9 @@ def run(azimuths, elevation, mode="both"):
     tmp = pathlib.Path(tempfile.mkdtemp())
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     known = [m for m in MOTIONS if m not in LEFT_OUT]
+    sized = {} if n_components is None else {"n_components": n_components}
     report = build(BuildOptions(output=str(tmp / "db.sqlite"), actions=tuple(known),
-                                template={"mode": mode}))
+                                template={"mode": mode}, **sized))
     with MotionDatabase.load(report.path) as db:
         one_for_all = db.threshold
     results = {"per motion": [], "one for all": []}
@@ -102,8 +104,14 @@ def main(argv=None):
     parser.add_argument("--elevation", type=float, default=15.0)
     parser.add_argument("--mode", choices=("difference", "overlay", "both"), default="both",
                         help="template mode of the database")
+    parser.add_argument("--components", type=float, default=None,
+                        help="eigenspace: explained-variance fraction (< 1) or count (default: "
+                             "the build's)")
     args = parser.parse_args(argv)
-    by_scheme, report = run(args.azimuths, args.elevation, args.mode)
+    components = args.components
+    if components is not None and components >= 1:
+        components = int(components)
+    by_scheme, report = run(args.azimuths, args.elevation, args.mode, components)
     results = by_scheme["per motion"]
     print(f"Database: {report.entries} entries of {len(report.motions)} motions "
           f"(left out: {', '.join(LEFT_OUT)}); footage: heavy body, azimuths "
