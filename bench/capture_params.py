@@ -26,11 +26,10 @@ import cv2
 import numpy as np
 
 from bench import capture, capture_rendered
-from bench.capture_synthetic import answer_of, auc
+from bench.capture_synthetic import auc
 from tools.package_alias import ROOT
 
 CACHE = ROOT / "build" / "capture-params"
-TOLERANCE = 15   # frames either side of a labelled LAFAN1 fall (as bench/capture_rendered)
 # (name, BuildOptions fields that differ from the defaults)
 CONFIGS = (
     ("default", {}),
@@ -50,19 +49,12 @@ def rendered_scores(db):
     """{"plate": ..., "no plate": ...}: (top-1, AUC, LAFAN1 falls found, false falls) on the
     rendered clips, captured with the rendered clean plate and with none."""
     from eigenmotion.core.footage.service import capture_video
-    from tools.rendered_footage import Room, footage
 
     rows = {"plate": [], "no plate": []}
-    for k, (label, spec, truth, role) in enumerate(capture_rendered.clips()):
-        character = capture_rendered.AVATARS / capture_rendered.CHARACTERS[
-            k % len(capture_rendered.CHARACTERS)]
-        video, plate, n = footage(spec, character, Room.drawn(k))
-        first, last = truth or (0, n - 1)
-        tol = TOLERANCE if truth else 0
+    for label, truth, role, _, video, plate, n in capture_rendered.rendered_clips():
         for scheme, image in (("plate", cv2.imread(str(plate))), ("no plate", None)):
             _, segments, _ = capture_video(str(video), db, plate=image)
-            answer, score = answer_of(segments, max(0, first - tol), min(n - 1, last + tol))
-            falls = 0 if label == "fall" else sum(s.motion == "fall" for s in segments)
+            answer, score, _, falls = capture_rendered.judged(segments, label, truth, n)
             rows[scheme].append((label, role, answer, score, falls))
     return {scheme: _scores(r) for scheme, r in rows.items()}
 

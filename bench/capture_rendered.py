@@ -49,6 +49,7 @@ FALLS = (("fallAndGetUp1_subject1", 151, 168), ("fallAndGetUp1_subject1", 418, 4
          ("fallAndGetUp1_subject1", 632, 653), ("fallAndGetUp1_subject1", 817, 823),
          ("fallAndGetUp3_subject1", 1054, 1061), ("pushAndFall1_subject1", 1663, 1671))
 LEAD = 45   # frames of the take kept before a fall's onset and after it lands
+TOLERANCE = 15   # frames either side of a labelled fall that its answer is judged over
 
 
 def clips():
@@ -116,32 +117,46 @@ def silhouette_overlap(video, plate):
     return float(np.mean(overlaps)) if overlaps else float("nan")
 
 
-def run(db_path, limit=None):
-    """One result dict per clip (rendered on first use, then cached)."""
-    from eigenmotion.core.footage.service import capture_video
+def rendered_clips(limit=None):
+    """(label, truth, role, room, video, plate path, frames) of each clip of :func:`clips`,
+    rendered on first use, then cached."""
     from tools.rendered_footage import Room, footage
 
-    results = []
     for k, (label, spec, truth, role) in enumerate(clips()[:limit]):
         room = Room.drawn(k)
         video, plate_path, n = footage(spec, AVATARS / CHARACTERS[k % len(CHARACTERS)], room)
-        first, last = truth or (0, n - 1)
+        yield label, truth, role, room, video, plate_path, n
+
+
+def judged(segments, label, truth, n):
+    """(answer, score, fall onset or None, false falls) of one clip's segments: the motion
+    covering most of the labelled frames (± :data:`TOLERANCE` around a labelled fall) and
+    its distance over threshold (:func:`~bench.capture_synthetic.answer_of`)."""
+    first, last = truth or (0, n - 1)
+    tol = TOLERANCE if truth else 0
+    answer, score = answer_of(segments, max(0, first - tol), min(n - 1, last + tol))
+    falls = [s for s in segments if s.motion == "fall"]
+    onset = None
+    if truth and falls:
+        hits = [s for s in falls if s.start_frame <= last + tol and s.end_frame >= first - tol]
+        onset = hits[0].start_frame - first if hits else None
+    return answer, score, onset, 0 if label == "fall" else len(falls)
+
+
+def run(db_path, limit=None):
+    """One result dict per clip (rendered on first use, then cached)."""
+    from eigenmotion.core.footage.service import capture_video
+
+    results = []
+    for label, truth, role, room, video, plate_path, n in rendered_clips(limit):
         row = {"label": label, "role": role, "frames": n, "room": room, "truth": truth}
         for scheme, plate in (("plate", cv2.imread(str(plate_path))), ("no plate", None)):
             t0 = time.perf_counter()
             _, segments, _ = capture_video(str(video), db_path, plate=plate)
             seconds = time.perf_counter() - t0
-            tol = 15
-            answer, score = answer_of(segments, max(0, first - (tol if truth else 0)),
-                                    min(n - 1, last + (tol if truth else 0)))
-            falls = [s for s in segments if s.motion == "fall"]
-            onset = None
-            if truth and falls:
-                hits = [s for s in falls if s.start_frame <= last + tol and s.end_frame >= first - tol]
-                onset = hits[0].start_frame - first if hits else None
+            answer, score, onset, false_falls = judged(segments, label, truth, n)
             row[scheme] = {"answer": answer, "score": score, "onset": onset,
-                           "false_falls": 0 if label == "fall" else len(falls),
-                           "fps": n / seconds}
+                           "false_falls": false_falls, "fps": n / seconds}
         row["decode_fps"] = decode_fps(video)
         row["silhouette_iou"] = silhouette_overlap(video, cv2.imread(str(plate_path)))
         results.append(row)

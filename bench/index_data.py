@@ -76,23 +76,13 @@ def large_database(n=1_000_000, seed=0, n_fit=20_000):
               flush=True)
         templates = templates.head(n)
         sample = np.sort(np.random.default_rng(seed).choice(n, n_fit, replace=False))
-        space = Eigenspace(n_components=N_COMPONENTS).fit(_sample(templates, sample))
+        space = Eigenspace(n_components=N_COMPONENTS).fit(templates.take(sample).to_array())
         coords = np.concatenate([space.transform(b) for b in templates.blocks(rows=4096)])
         db = MotionDatabase(MotionTemplate(), space, BTreeIndex().fit(coords),
                             [Entry(*r) for r in rows[:n]], templates=templates)
         db.save(path)
         print(f"built {path.name} in {time.perf_counter() - t0:.0f} s", flush=True)
     return MotionDatabase.load(path)
-
-
-def _sample(templates, rows):
-    """float32 rows at the sorted indices ``rows``, read from the memory-mapped parts."""
-    out, offset = [], 0
-    for part in templates.parts:
-        inside = rows[(rows >= offset) & (rows < offset + len(part))] - offset
-        out.append(np.asarray(part[inside], dtype=np.float32))
-        offset += len(part)
-    return np.concatenate(out)
 
 
 def le2i_queries(room, database):

@@ -103,7 +103,7 @@ def test_points_live_in_an_sqlite_btree(tmp_path, rng):
         BTreeIndex(path=str(tmp_path / "idx.sqlite")).fit(points)
 
 
-def test_quantiser_keys_digits_and_bounds(rng):
+def test_quantiser_keys_and_digits(rng):
     Y = pca_like(rng, 500, 5)
     q = Quantiser(n_digits=3, n_sections=4).fit(Y)
     digits = q.digits(Y)
@@ -111,12 +111,6 @@ def test_quantiser_keys_digits_and_bounds(rng):
     np.testing.assert_array_equal(q.keys(Y), digits[:, 0] * 16 + digits[:, 1] * 4 + digits[:, 2])
     # Far-away values land in the open-ended outer sections.
     assert q.digits(np.full((1, 5), 1e6)).tolist() == [[3, 3, 3]]
-    gaps = q.gap_table(Y[0])
-    assert gaps.shape == (3, 4) and (gaps[np.arange(3), digits[0]] == 0).all()
-    # The gap sum lower-bounds the true distance to every point of a cell.
-    for i in range(1, 50):
-        bound = gaps[np.arange(3), digits[i]].sum()
-        assert bound <= ((Y[i, :3] - Y[0, :3]).astype(np.float64) ** 2).sum() + 1e-9
     fixed = Quantiser(n_digits=2, n_sections=4, section_width=0.5).fit(Y)
     np.testing.assert_allclose(fixed.width_, [0.5, 0.5])
 

@@ -25,6 +25,10 @@ def test_rows_spill_to_a_file_and_read_back_the_same():
     both = TemplateRows.of(X[:3]) + rows
     assert both.shape == (703, 96)
     np.testing.assert_array_equal(both.to_array()[:3], X[:3])    # float32 kept in memory
+    # Across parts, reading only the blocks that hold kept rows, rounded as stored.
+    picked = [1, 2, 4, 300, 702]
+    np.testing.assert_array_equal(both.take(picked).to_array(),
+                                  both.to_array(np.float16)[picked].astype(np.float32))
     with pytest.raises(InputError, match=r"template rows of shape \(2, 5\), expected \(m, 96\)"):
         writer.append(np.zeros((2, 5)))
     with pytest.raises(InputError, match="templates of 5 features added to rows of 96"):

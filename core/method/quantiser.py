@@ -108,28 +108,3 @@ class Quantiser:
     def keys(self, Y):
         """B-tree keys, int64 array of shape (n,)."""
         return self.digits(Y) @ self.place_values_
-
-    def gap_table(self, q):
-        """Squared distance from a query to every section of every key coordinate.
-
-        Parameters
-        ----------
-        q : ndarray, shape (d,)
-            One query in eigen-coordinates.
-
-        Returns
-        -------
-        ndarray of float64, shape (n_digits_, n_sections)
-            ``gaps[i, j]`` is the squared distance along coordinate ``i`` from
-            ``q[i]`` to section ``j`` (zero inside it). Summed over a cell's
-            digits it is a lower bound of the distance to any point in the cell.
-        """
-        self._check_fitted()
-        r = self.n_sections_
-        lower = self.origin_[:, None] + self.width_[:, None] * np.arange(r)[None, :]
-        upper = lower + self.width_[:, None]
-        lower[:, 0] = -np.inf
-        upper[:, -1] = np.inf
-        qk = np.asarray(q, dtype=np.float64)[:self.n_digits_, None]
-        gap = np.maximum(np.maximum(lower - qk, qk - upper), 0.0)
-        return gap * gap

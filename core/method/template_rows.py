@@ -139,15 +139,25 @@ class TemplateRows:
         return TemplateRows(self.n_features, parts)
 
     def take(self, keep):
-        """The rows at the sorted indices ``keep``, as new rows (spilled when large)."""
+        """The rows at the sorted indices ``keep``, as new rows (spilled when large).
+
+        Only blocks that hold a kept row are read (a sample of a file's rows reads a
+        little of it), and of an in-memory or memory-mapped part only the kept rows."""
         keep = np.asarray(keep, dtype=np.int64)
         writer = TemplateRowsWriter(self.n_features)
         offset = 0
-        for block in self.blocks(dtype=_F16):
-            inside = keep[(keep >= offset) & (keep < offset + block.shape[0])] - offset
-            if inside.size:
-                writer.append(block[inside])
-            offset += block.shape[0]
+        for part in self._parts:
+            n = _rows_of(part)
+            for start in range(0, n, BLOCK_ROWS):
+                stop = min(n, start + BLOCK_ROWS)
+                lo, hi = np.searchsorted(keep, (offset + start, offset + stop))
+                if lo == hi:
+                    continue
+                rows = keep[lo:hi] - offset - start
+                block = part[start:stop][rows] if isinstance(part, np.ndarray) \
+                    else part.read(start, stop)[rows]
+                writer.append(block.astype(_F16))
+            offset += n
         return writer.finish()
 
 

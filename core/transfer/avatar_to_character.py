@@ -173,8 +173,9 @@ def transfer(deltas, root, target, mapping, facing=None, floor=None, lock_feet=T
     rotations : ndarray, shape (T, n_target_bones, 3, 3)
         World-delta rotation of every target bone (identity where unmapped and
         its parent is unposed).
-    hips_offset : ndarray, shape (T, 3)
-        World translation of the target's hips joint from its rest position.
+    travel_offset : ndarray, shape (T, 3)
+        World translation of the bone the travel moves (:func:`travel_bone`: the hips,
+        or what the hips and legs hang from) from its rest position.
     """
     mapped = target.mapped(mapping)
     missing = [b for b in _REQUIRED if b not in mapped]
@@ -303,9 +304,9 @@ def travel_bone(target, mapped):
     return common[0] if common else hips
 
 
-def target_joints(target, rot, hips_offset, hips):
-    """World joint positions (T, n, 3) of the target posed by ``rot`` and the travel
-    ``hips_offset`` of bone ``hips`` (:func:`travel_bone`) and all that hangs from it."""
+def target_joints(target, rot, travel_offset, travel):
+    """World joint positions (T, n, 3) of the target posed by ``rot``, bone ``travel``
+    (:func:`travel_bone`) and all that hangs from it moved by ``travel_offset`` (T, 3)."""
     T = rot.shape[0]
     out = np.empty((T, len(target.names), 3))
     for i in range(len(target.names)):
@@ -314,8 +315,8 @@ def target_joints(target, rot, hips_offset, hips):
             out[:, i] = target.heads[i]
         else:
             out[:, i] = out[:, p] + np.einsum("tij,j->ti", rot[:, p], target.heads[i] - target.heads[p])
-        if i == hips:
-            out[:, i] += hips_offset
+        if i == travel:
+            out[:, i] += travel_offset
     return out
 
 
