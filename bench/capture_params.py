@@ -102,6 +102,10 @@ def main(argv=None):
     parser.add_argument("--only", nargs="+", default=None, help="configuration names to run")
     parser.add_argument("--fresh", action="store_true", help="build every database again")
     args = parser.parse_args(argv)
+    unknown = sorted(set(args.only or ()) - {name for name, _ in CONFIGS})
+    if unknown:
+        parser.error(f"no configuration named {', '.join(map(repr, unknown))}; the "
+                     f"configurations are {', '.join(repr(n) for n, _ in CONFIGS)}")
     cv2.setNumThreads(1)
     if not (capture.LE2I.is_dir() and capture_rendered.MOCAP.is_dir()):
         raise SystemExit("Le2i footage or the mocap library not found under ../shared/data")
