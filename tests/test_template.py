@@ -220,3 +220,27 @@ def test_phases_are_checked():
         MotionTemplate(phases=9)
     with pytest.raises(InputError, match=r"phases must be an integer, got 2\.0"):
         MotionTemplate(phases=2.0)
+
+
+def _smoothing_matrix(n, sigma):
+    """The smoothing as a matrix B (n, n): rows of a Gaussian cut under 1e-4, each
+    renormalised to sum to 1 (at the borders too). B · X · Bᵀ smooths an image X."""
+    idx = np.arange(n)
+    g = np.exp(-0.5 * ((idx[:, None] - idx[None, :]) / sigma) ** 2)
+    g[g < 1e-4] = 0.0
+    return g / g.sum(axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("size, sigma", [(48, 0.8), (16, 2.5), (32, 8.0), (8, 0.3)])
+def test_smoothed_differences_are_the_smoothing_matrix_product(size, sigma, rng):
+    """The stacked zero-border filtering of the differences equals, per image, the
+    separable matrix product it replaces (oracle), near the borders too."""
+    frames = rng.random((9, size, size)).astype(np.float32)
+    mt = MotionTemplate(size=size, smoothing=sigma, change_threshold=0.0)
+    b = _smoothing_matrix(size, sigma)
+    want = b @ np.abs(frames[2:] - frames[:-2]).astype(np.float64) @ b.T
+    np.testing.assert_allclose(mt._changes(frames), want, atol=2e-6)
+    # The threshold removes what changed less, after the smoothing.
+    cut = MotionTemplate(size=size, smoothing=sigma, change_threshold=0.3)._changes(frames)
+    np.testing.assert_array_equal(cut, np.where(want < 0.3, 0.0, cut))
+    assert np.all(cut[want >= 0.3 + 1e-5] > 0)
