@@ -2,6 +2,7 @@
 too (a real local cluster)."""
 
 import json
+import math
 
 import pytest
 
@@ -59,6 +60,17 @@ def test_a_list_is_checked_before_any_capture(archive, saved_synthetic_db, tmp_p
     assert code == 2 and f"--out {str(tmp_path / 'no')!r}: no such folder (make it first)" in err
 
 
+def _same(a, b, rel=1e-5):
+    """Whether two JSON values are equal, floats to ``rel`` of each other."""
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=rel)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_same(x, y, rel) for x, y in zip(a, b))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k], rel) for k in a)
+    return a == b
+
+
 def test_on_a_local_ray_cluster_the_jsons_are_the_same(archive, saved_synthetic_db, tmp_path,
                                                        capsys):
     pytest.importorskip("ray", reason="ray is in requirements.txt: pip install -r it")
@@ -70,4 +82,6 @@ def test_on_a_local_ray_cluster_the_jsons_are_the_same(archive, saved_synthetic_
     assert code == 2 and "3 videos: 2 captured, 0 already done (skipped), 1 failed" in text
     for name in ("walk.json", "jump.json"):
         a, b = (json.loads((d / name).read_text()) for d in (here, there))
-        assert a["segments"] == b["segments"] and a["track"] == b["track"]
+        # The same to float rounding: Ray's workers run BLAS on one thread, this process on
+        # every core, and a matrix product summed in another order can differ in its last bit.
+        assert _same(a["segments"], b["segments"]) and a["track"] == b["track"]

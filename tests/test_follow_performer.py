@@ -7,6 +7,8 @@ rate, and the library clips themselves (a one-shot clip's own poses, at its
 own speed).
 """
 
+import dataclasses
+
 import cv2
 import numpy as np
 import pytest
@@ -28,19 +30,28 @@ def _camera(pitch=20.0, height=2.4, hfov=60.0):
     return FootageCamera(SIZE, SIZE[0] / 2 / np.tan(np.radians(hfov / 2)), pitch, height)
 
 
-DEPTH = 0.12   # half the body's depth: the near toes touch the floor this far in front
+DEPTH = 0.12   # the body's radius: the near toes touch the floor this far in front
+ROUND = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+
+
+def _near(path):
+    """The floor points nearest the camera (at the origin) of a body standing on ``path``."""
+    return path - DEPTH * path / np.linalg.norm(path, axis=1, keepdims=True)
 
 
 def _filmed(camera, path, width=160, person=1.75):
     """The track of a person-shaped solid at each floor point, rasterised at ``width``
-    pixels as capture works: a 0.4 × 0.2 m box up to the shoulders (0.85 of the height)
-    under the top of the head, right above the feet."""
+    pixels as capture works: a round body of :data:`DEPTH` radius up to the shoulders
+    (0.85 of the height) under a round head (0.1 m across, from 0.9 of the height to
+    the top), right above the feet (so its nearest point is the one straight towards
+    the camera, as a body's nearest toe is)."""
     pin = camera.pinhole()
     rec = TrackRecorder()
     scale = width / camera.size[0]
     for i, (x, y) in enumerate(path):
-        box = np.array([[x + dx, y + dy, z] for dx in (-0.2, 0.2) for dy in (-DEPTH, DEPTH)
-                        for z in (0.0, 0.85 * person)] + [[x, y, person]])
+        box = np.array([[x + r * np.cos(a), y + r * np.sin(a), z] for a in ROUND
+                        for r, z in ((DEPTH, 0.0), (DEPTH, 0.85 * person), (0.09, 0.9 * person),
+                                     (0.09, person))])
         xy, _ = pin.project(box)
         mask = np.zeros((int(round(camera.size[1] * scale)), width), np.uint8)
         cv2.fillConvexPoly(mask, cv2.convexHull(np.round(xy * scale).astype(np.int32)), 255)
@@ -59,11 +70,13 @@ def test_the_camera_is_recovered_from_a_person_walking_in_depth(pitch, height):
     path = _across_and_away()
     fit = fit_footage_camera(_filmed(truth, path), SIZE, np.ones(len(path), bool),
                              elevation_deg=pitch + 25.0)    # a prior 25° off: the data decide
-    # Within 2.5° and 6 %: the toes touch the floor nearer than the head's top is.
+    # Within 2.5° and 7 %: the toes touch the floor nearer than the head's top is, and the
+    # middle of this solid's bottom rows is a pixel off its axis where it leans most (the
+    # rendered avatar of bench/keyed leans as the camera says: tilt within 1.5°).
     assert fit.pitch_deg == pytest.approx(pitch, abs=2.5)
-    assert fit.height == pytest.approx(height, rel=0.06)
+    assert fit.height == pytest.approx(height, rel=0.07)
     floor = fit.floor_points(_filmed(truth, path).contact * SIZE[0])
-    near = path - [0.0, DEPTH]    # the near toes are what touch the floor in the picture
+    near = _near(path)    # the near toes are what touch the floor in the picture
     error = np.linalg.norm(floor - near, axis=1) / np.linalg.norm(near, axis=1)
     assert np.median(error) < 0.05 and error.max() < 0.08
 
@@ -79,7 +92,31 @@ def test_a_person_at_one_distance_leaves_the_pitch_to_the_matched_view():
     given = fit_footage_camera(track, SIZE, np.ones(n, bool), pitch_deg=20.0, camera_height=2.4)
     assert (given.pitch_deg, given.height) == (20.0, 2.4)
     floor = given.floor_points(track.contact * SIZE[0])
-    assert np.median(np.abs(floor[:, 1] - (4.0 - DEPTH))) < 0.15    # the near toes
+    assert np.median(np.linalg.norm(floor - _near(path), axis=1)) < 0.15    # the near toes
+
+
+@pytest.mark.parametrize("pitch,height", [(20.0, 2.4), (35.0, 3.0), (10.0, 1.8)])
+def test_how_the_figure_leans_across_the_picture_tells_the_pitch(pitch, height):
+    """At one distance the tops alone leave the pitch to the prior; the lean of the
+    verticals away from the picture's middle does not, and a lean the person keeps
+    through a segment (a runner's) is theirs, not the camera's."""
+    truth = _camera(pitch, height)
+    n = 60
+    path = np.stack([np.linspace(-2.0, 2.0, n), np.full(n, 4.0)], axis=1)
+    track = _filmed(truth, path)
+    blind = dataclasses.replace(track, head_x=np.full(n, np.nan))
+    runner = dataclasses.replace(track, head_x=track.head_x + 0.08 * (track.contact[:, 1] - track.top))
+    up = np.ones(n, bool)
+    fits = {(kind, prior): fit_footage_camera(t, SIZE, up, elevation_deg=prior, groups=np.zeros(n, int))
+            for kind, t in (("lean", track), ("blind", blind), ("runner", runner))
+            for prior in (pitch - 20.0, pitch + 20.0)}
+    low, high = fits["blind", pitch - 20.0].pitch_deg, fits["blind", pitch + 20.0].pitch_deg
+    assert high - low > 8.0                          # the prior decides
+    for kind in ("lean", "runner"):
+        a, b = fits[kind, pitch - 20.0].pitch_deg, fits[kind, pitch + 20.0].pitch_deg
+        assert abs(a - b) < 0.5                      # the footage decides ...
+        assert a == pytest.approx(pitch, rel=0.12)   # ... and near the truth
+    assert fits["runner", pitch - 20.0].pitch_deg == fits["lean", pitch - 20.0].pitch_deg
 
 
 def test_camera_fit_refuses_bad_settings_and_no_one_standing():
@@ -105,7 +142,8 @@ def test_the_pinhole_camera_projects_floor_points_back_onto_their_pixels():
 def test_track_geometry_and_json_round_trip():
     rec = TrackRecorder()
     mask = np.zeros((120, 160), np.uint8)
-    mask[20:100, 70:80] = 255          # body
+    mask[28:100, 70:80] = 255          # body
+    mask[20:28, 62:70] = 255           # the head (the top tenth): off to the left
     mask[90:100, 60:90] = 255          # feet apart
     rec.push(7, mask)
     rec.push(8, np.zeros((120, 160), np.uint8))
@@ -117,11 +155,16 @@ def test_track_geometry_and_json_round_trip():
     np.testing.assert_allclose(track.contact[0], [75 / 160, 100 / 160])
     assert track.top[0] == pytest.approx(20 / 160) and track.spread[0] == pytest.approx(30 / 160)
     assert track.width[0] == pytest.approx(30 / 160)
+    assert track.head_x[0] == pytest.approx(66 / 160)     # the middle of columns 62-69
     assert track.visible.tolist() == [True, False, True]
     assert track.whole.tolist() == [True, False, False] and track.cut.tolist() == [False, False, True]
     again = PersonTrack.from_json(track.to_json())
     np.testing.assert_allclose(again.contact, track.contact, atol=1e-5)
+    np.testing.assert_allclose(again.head_x, track.head_x, atol=1e-5)
     assert again.cut.tolist() == track.cut.tolist()
+    # A capture written before the head was kept still loads: no head column anywhere.
+    old = {k: v for k, v in track.to_json().items() if k != "head_x"}
+    assert np.isnan(PersonTrack.from_json(old).head_x).all()
     with pytest.raises(InputError, match="the capture's person track has lists of different"):
         PersonTrack.from_json({**track.to_json(), "top": [0.1]})
     with pytest.raises(InputError, match="the capture's person track is malformed"):
@@ -318,7 +361,7 @@ def test_upright_frames_are_slender_whole_figures_of_gait_segments():
     walk = [Segment("walk", 0, 39, 0.3, 1.0, True, (0.0, 0.0), ())]
     assert upright_frames(walk, track).all()
     lying = PersonTrack(track.first, track.aspect, track.contact, track.top,
-                        track.spread, track.width * 3.0, track.cut)     # wider than tall / 2
+                        track.spread, track.contact[:, 1] - track.top, track.cut)   # as wide as tall
     assert not upright_frames(walk, lying).any()
     cut = PersonTrack(track.first, track.aspect, track.contact, track.top, track.spread,
                       track.width, np.ones(40, bool))

@@ -1,10 +1,12 @@
-"""Where the person is in each frame: the silhouette's ground contact, top and stride.
+"""Where the person is in each frame: the silhouette's ground contact, top, head and stride.
 
 Keying follows the performer (issue 16) through these few numbers per frame,
 read off the silhouettes capture finds anyway: the ground contact (the lowest
 row of the figure, and the middle of what touches it) is where a camera model
 puts the person on the floor; the top and the contact give the figure's
-height, from which the camera's scale follows; the spread of the lowest
+height, from which the camera's scale follows; the middle of the head (the top
+tenth of the figure) over the contact says which way the picture's verticals
+lean, from which the camera's focal length follows; the spread of the lowest
 quarter of the figure opens and closes with every step, which gives the
 cadence. Coordinates are in units of the picture's width (x right, y down),
 whatever the working resolution was, so they hold for the footage itself.
@@ -20,6 +22,7 @@ __all__ = ["PersonTrack", "TrackRecorder"]
 
 CONTACT_SHARE = 0.1   # the bottom tenth of the figure is what touches the floor
 STRIDE_SHARE = 0.25   # the bottom quarter of a standing figure is its lower legs
+HEAD_SHARE = 0.1      # the top tenth of a standing figure is its head
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,9 @@ class PersonTrack:
     cut : ndarray of bool, shape (n,)
         The figure touches the picture's edge: its feet, head or a side may be out
         of view, so its contact and height are not the person's.
+    head_x : ndarray of float64, shape (n,), optional
+        Middle of the figure's top tenth (x, picture widths); NaN where nobody is in
+        view, and everywhere for a track recorded before it was kept.
     """
 
     first: int
@@ -52,6 +58,11 @@ class PersonTrack:
     spread: np.ndarray
     width: np.ndarray
     cut: np.ndarray
+    head_x: np.ndarray = None
+
+    def __post_init__(self):
+        if self.head_x is None:
+            object.__setattr__(self, "head_x", np.full(self.top.shape, np.nan))
 
     @property
     def n_frames(self):
@@ -74,7 +85,8 @@ class PersonTrack:
         return {"first_frame": self.first, "aspect": round(self.aspect, 6),
                 "contact_x": listed(self.contact[:, 0]), "contact_y": listed(self.contact[:, 1]),
                 "top": listed(self.top), "spread": listed(self.spread),
-                "width": listed(self.width), "cut": [int(c) for c in self.cut]}
+                "width": listed(self.width), "cut": [int(c) for c in self.cut],
+                "head_x": listed(self.head_x)}
 
     @classmethod
     def from_json(cls, doc):
@@ -83,12 +95,15 @@ class PersonTrack:
             arrays = [np.array([np.nan if v is None else float(v) for v in doc[k]])
                       for k in ("contact_x", "contact_y", "top", "spread", "width", "cut")]
             first, aspect = int(doc["first_frame"]), float(doc["aspect"])
+            # Tracks written before the head was kept have none: no focal length from them.
+            head = np.array([np.nan if v is None else float(v)
+                             for v in doc.get("head_x", [None] * len(doc["top"]))])
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"the capture's person track is malformed ({exc})") from None
-        if len({a.shape for a in arrays}) != 1:
+        if len({a.shape for a in arrays + [head]}) != 1:
             raise InputError("the capture's person track has lists of different lengths")
         cx, cy, top, spread, width, cut = arrays
-        return cls(first, aspect, np.stack([cx, cy], axis=1), top, spread, width, cut > 0)
+        return cls(first, aspect, np.stack([cx, cy], axis=1), top, spread, width, cut > 0, head)
 
 
 class TrackRecorder:
@@ -111,17 +126,19 @@ class TrackRecorder:
         """The track so far; :class:`InputError` when nothing was pushed."""
         if self.first is None:
             raise InputError("no frames were tracked")
-        rows = np.array(self._rows, dtype=np.float64).reshape(-1, 6)
+        rows = np.array(self._rows, dtype=np.float64).reshape(-1, 7)
         return PersonTrack(self.first, float(self.aspect), rows[:, :2].copy(), rows[:, 2].copy(),
-                           rows[:, 3].copy(), rows[:, 4].copy(), rows[:, 5] > 0)
+                           rows[:, 3].copy(), rows[:, 4].copy(), rows[:, 5] > 0,
+                           rows[:, 6].copy())
 
 
 def _geometry(mask, width):
-    """(contact x, contact y, top, spread, width, cut) of one silhouette, in picture widths."""
+    """(contact x, contact y, top, spread, width, cut, head x) of one silhouette, in
+    picture widths."""
     filled = np.asarray(mask) > 0
     rows = np.flatnonzero(filled.any(axis=1))
     if rows.size == 0:
-        return (np.nan,) * 5 + (0.0,)
+        return (np.nan,) * 5 + (0.0, np.nan)
     cut = float(filled[0].any() or filled[-1].any() or filled[:, 0].any() or filled[:, -1].any())
     top, bottom = int(rows[0]), int(rows[-1]) + 1     # pixel edges
     height = bottom - top
@@ -132,7 +149,8 @@ def _geometry(mask, width):
 
     touching = columns(CONTACT_SHARE)
     legs = columns(STRIDE_SHARE)
+    head = np.flatnonzero(filled[top:top + max(1, int(round(HEAD_SHARE * height)))].any(axis=0))
     x = (touching.min() + touching.max() + 1) / 2.0
     every = np.flatnonzero(filled.any(axis=0))
     return (x / width, bottom / width, top / width, (legs.max() + 1 - legs.min()) / width,
-            (every.max() + 1 - every.min()) / width, cut)
+            (every.max() + 1 - every.min()) / width, cut, (head.min() + head.max() + 1) / 2.0 / width)

@@ -75,6 +75,14 @@ def field_of_view(doc, params):
     return float(params.unknown_field_of_view)
 
 
+def segment_groups(segments, track):
+    """int (n,): the segment each track row is in (-1 for none), in order."""
+    groups = np.full(track.n_frames, -1)
+    for k, s in enumerate(segments):
+        groups[max(0, s.start_frame - track.first):max(0, s.end_frame - track.first + 1)] = k
+    return groups
+
+
 def upright_frames(segments, track):
     """bool (n,): frames (rows of ``track``) where the person stands or walks upright.
 
@@ -155,7 +163,8 @@ def follow_performer(doc, segments, clip_for=library_clip, first_frame=0, params
             camera = fit_footage_camera(
                 track, doc["size"], upright_frames(segments, track), _prior_elevation(segments),
                 person_height=params.person_height, hfov_deg=field_of_view(doc, params),
-                camera_height=params.camera_height or None, pitch_deg=params.camera_pitch)
+                camera_height=params.camera_height or None, pitch_deg=params.camera_pitch,
+                groups=segment_groups(segments, track))
         except InputError as exc:
             note = str(exc)    # reported with the result; the performance is keyed in place
         else:
