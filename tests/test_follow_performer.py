@@ -1,174 +1,26 @@
-"""Following the performer (issue 16), in core: the person track, the camera fitted from it,
-the floor path through it, the cadence, and the performance baked along them.
+"""Following the performer (issue 16), in core: the floor path through the fitted camera,
+the cadence, and the performance baked along them.
 
-Oracles: a 1.75 m figure rasterised through a known camera (the fit must give
-that camera back, the back-projection that path), step signals of a known
-rate, and the library clips themselves (a one-shot clip's own poses, at its
+Oracles: a 1.75 m figure rasterised through a known camera
+(:mod:`tools.filmed_person`; the camera fit itself: ``test_footage_camera``), step
+signals of a known rate, and the library clips themselves (a one-shot clip's own poses, at its
 own speed).
 """
 
-import dataclasses
-
-import cv2
 import numpy as np
 import pytest
 
 from eigenmotion.core.avatar.motion_library import active_part, build_clip
 from eigenmotion.core.errors import InputError
 from eigenmotion.core.footage.capture import Segment
-from eigenmotion.core.footage.track import PersonTrack, TrackRecorder
+from eigenmotion.core.footage.track import PersonTrack
 from eigenmotion.core.rotations import matrix_to_quaternion
 from eigenmotion.core.transfer import observed
-from eigenmotion.core.transfer.footage_camera import FootageCamera, fit_footage_camera
 from eigenmotion.core.transfer.performer import follow_performer
 from eigenmotion.core.transfer.timeline import REST_FACING, bake_performance, sample_clip
-
-SIZE = (640, 480)
-
-
-def _camera(pitch=20.0, height=2.4, hfov=60.0):
-    return FootageCamera(SIZE, SIZE[0] / 2 / np.tan(np.radians(hfov / 2)), pitch, height)
-
-
-DEPTH = 0.12   # the body's radius: the near toes touch the floor this far in front
-ROUND = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
-
-
-def _near(path):
-    """The floor points nearest the camera (at the origin) of a body standing on ``path``."""
-    return path - DEPTH * path / np.linalg.norm(path, axis=1, keepdims=True)
-
-
-def _filmed(camera, path, width=160, person=1.75):
-    """The track of a person-shaped solid at each floor point, rasterised at ``width``
-    pixels as capture works: a round body of :data:`DEPTH` radius up to the shoulders
-    (0.85 of the height) under a round head (0.1 m across, from 0.9 of the height to
-    the top), right above the feet (so its nearest point is the one straight towards
-    the camera, as a body's nearest toe is)."""
-    pin = camera.pinhole()
-    rec = TrackRecorder()
-    scale = width / camera.size[0]
-    for i, (x, y) in enumerate(path):
-        box = np.array([[x + r * np.cos(a), y + r * np.sin(a), z] for a in ROUND
-                        for r, z in ((DEPTH, 0.0), (DEPTH, 0.85 * person), (0.09, 0.9 * person),
-                                     (0.09, person))])
-        xy, _ = pin.project(box)
-        mask = np.zeros((int(round(camera.size[1] * scale)), width), np.uint8)
-        cv2.fillConvexPoly(mask, cv2.convexHull(np.round(xy * scale).astype(np.int32)), 255)
-        rec.push(i, mask)
-    return rec.track()
-
-
-def _across_and_away(n=100):
-    t = np.linspace(0.0, 1.0, n)
-    return np.stack([-1.5 + 3.0 * t, 3.0 + 4.0 * t], axis=1)
-
-
-@pytest.mark.parametrize("pitch,height", [(20.0, 2.4), (5.0, 1.3), (35.0, 3.0)])
-def test_the_camera_is_recovered_from_a_person_walking_in_depth(pitch, height):
-    truth = _camera(pitch, height)
-    path = _across_and_away()
-    fit = fit_footage_camera(_filmed(truth, path), SIZE, np.ones(len(path), bool),
-                             elevation_deg=pitch + 25.0)    # a prior 25° off: the data decide
-    # Within 2.5° and 7 %: the toes touch the floor nearer than the head's top is, and the
-    # middle of this solid's bottom rows is a pixel off its axis where it leans most (the
-    # rendered avatar of bench/keyed leans as the camera says: tilt within 1.5°).
-    assert fit.pitch_deg == pytest.approx(pitch, abs=2.5)
-    assert fit.height == pytest.approx(height, rel=0.07)
-    floor = fit.floor_points(_filmed(truth, path).contact * SIZE[0])
-    near = _near(path)    # the near toes are what touch the floor in the picture
-    error = np.linalg.norm(floor - near, axis=1) / np.linalg.norm(near, axis=1)
-    assert np.median(error) < 0.05 and error.max() < 0.08
-
-
-def test_a_person_at_one_distance_leaves_the_pitch_to_the_matched_view():
-    truth = _camera(20.0, 2.4)
-    n = 60
-    path = np.stack([np.linspace(-1.0, 1.0, n), np.full(n, 4.0)], axis=1)
-    track = _filmed(truth, path)
-    near = fit_footage_camera(track, SIZE, np.ones(n, bool), elevation_deg=30.0)
-    far = fit_footage_camera(track, SIZE, np.ones(n, bool), elevation_deg=0.0)
-    assert far.pitch_deg < near.pitch_deg    # the prior moves it: the footage cannot tell
-    given = fit_footage_camera(track, SIZE, np.ones(n, bool), pitch_deg=20.0, camera_height=2.4)
-    assert (given.pitch_deg, given.height) == (20.0, 2.4)
-    floor = given.floor_points(track.contact * SIZE[0])
-    assert np.median(np.linalg.norm(floor - _near(path), axis=1)) < 0.15    # the near toes
-
-
-@pytest.mark.parametrize("pitch,height", [(20.0, 2.4), (35.0, 3.0), (10.0, 1.8)])
-def test_how_the_figure_leans_across_the_picture_tells_the_pitch(pitch, height):
-    """At one distance the tops alone leave the pitch to the prior; the lean of the
-    verticals away from the picture's middle does not, and a lean the person keeps
-    through a segment (a runner's) is theirs, not the camera's."""
-    truth = _camera(pitch, height)
-    n = 60
-    path = np.stack([np.linspace(-2.0, 2.0, n), np.full(n, 4.0)], axis=1)
-    track = _filmed(truth, path)
-    blind = dataclasses.replace(track, head_x=np.full(n, np.nan))
-    runner = dataclasses.replace(track, head_x=track.head_x + 0.08 * (track.contact[:, 1] - track.top))
-    up = np.ones(n, bool)
-    fits = {(kind, prior): fit_footage_camera(t, SIZE, up, elevation_deg=prior, groups=np.zeros(n, int))
-            for kind, t in (("lean", track), ("blind", blind), ("runner", runner))
-            for prior in (pitch - 20.0, pitch + 20.0)}
-    low, high = fits["blind", pitch - 20.0].pitch_deg, fits["blind", pitch + 20.0].pitch_deg
-    assert high - low > 8.0                          # the prior decides
-    for kind in ("lean", "runner"):
-        a, b = fits[kind, pitch - 20.0].pitch_deg, fits[kind, pitch + 20.0].pitch_deg
-        assert abs(a - b) < 0.5                      # the footage decides ...
-        assert a == pytest.approx(pitch, rel=0.12)   # ... and near the truth
-    assert fits["runner", pitch - 20.0].pitch_deg == fits["lean", pitch - 20.0].pitch_deg
-
-
-def test_camera_fit_refuses_bad_settings_and_no_one_standing():
-    track = _filmed(_camera(), _across_and_away(20))
-    up = np.ones(20, bool)
-    with pytest.raises(InputError, match="field of view must be within 1-170 degrees, got 0"):
-        fit_footage_camera(track, SIZE, up, hfov_deg=0)
-    with pytest.raises(InputError, match="heights must be positive metres"):
-        fit_footage_camera(track, SIZE, up, person_height=-1.0)
-    with pytest.raises(InputError, match="nobody is seen standing with their feet on the floor"):
-        fit_footage_camera(track, SIZE, np.zeros(20, bool), pitch_deg=10.0)
-
-
-def test_the_pinhole_camera_projects_floor_points_back_onto_their_pixels():
-    cam = _camera(25.0, 2.0, hfov=70.0)
-    pixels = np.array([[100.0, 400.0], [320.0, 300.0], [600.0, 470.0]])
-    floor = cam.floor_points(pixels)
-    back, _ = cam.pinhole().project(np.column_stack([floor, np.zeros(3)]))
-    np.testing.assert_allclose(back, pixels, atol=1e-6)
-    assert np.isnan(cam.floor_points(np.array([[320.0, 10.0]]))).all()   # above the horizon
-
-
-def test_track_geometry_and_json_round_trip():
-    rec = TrackRecorder()
-    mask = np.zeros((120, 160), np.uint8)
-    mask[28:100, 70:80] = 255          # body
-    mask[20:28, 62:70] = 255           # the head (the top tenth): off to the left
-    mask[90:100, 60:90] = 255          # feet apart
-    rec.push(7, mask)
-    rec.push(8, np.zeros((120, 160), np.uint8))
-    feet_out = np.zeros((120, 160), np.uint8)
-    feet_out[40:, 70:80] = 255         # the bottom edge cuts the legs off
-    rec.push(9, feet_out)
-    track = rec.track()
-    assert track.first == 7 and track.aspect == pytest.approx(0.75)
-    np.testing.assert_allclose(track.contact[0], [75 / 160, 100 / 160])
-    assert track.top[0] == pytest.approx(20 / 160) and track.spread[0] == pytest.approx(30 / 160)
-    assert track.width[0] == pytest.approx(30 / 160)
-    assert track.head_x[0] == pytest.approx(66 / 160)     # the middle of columns 62-69
-    assert track.visible.tolist() == [True, False, True]
-    assert track.whole.tolist() == [True, False, False] and track.cut.tolist() == [False, False, True]
-    again = PersonTrack.from_json(track.to_json())
-    np.testing.assert_allclose(again.contact, track.contact, atol=1e-5)
-    np.testing.assert_allclose(again.head_x, track.head_x, atol=1e-5)
-    assert again.cut.tolist() == track.cut.tolist()
-    # A capture written before the head was kept still loads: no head column anywhere.
-    old = {k: v for k, v in track.to_json().items() if k != "head_x"}
-    assert np.isnan(PersonTrack.from_json(old).head_x).all()
-    with pytest.raises(InputError, match="the capture's person track has lists of different"):
-        PersonTrack.from_json({**track.to_json(), "top": [0.1]})
-    with pytest.raises(InputError, match="the capture's person track is malformed"):
-        PersonTrack.from_json({"first_frame": 0})
+from tools.filmed_person import FILMED_SIZE as SIZE
+from tools.filmed_person import across_and_away, filmed
+from tools.filmed_person import film_camera as _camera
 
 
 @pytest.mark.parametrize("rate", [1.2, 1.8, 3.0])
@@ -274,8 +126,8 @@ def test_a_one_shot_faces_the_camera_as_the_matched_view_saw_it(azimuth):
 def test_follow_performer_fits_the_camera_and_keys_along_the_floor():
     truth = _camera(15.0, 2.2)
     n = 100
-    path = _across_and_away(n)
-    track = _filmed(truth, path)
+    path = across_and_away(n)
+    track = filmed(truth, path)
     segs = [Segment("walk", 0, n - 1, 0.3, 1.0, True, (0.0, 30.0), ())]
     doc = {"fps": 25.0, "frame_count": n, "size": list(SIZE), "track": track.to_json()}
     followed = follow_performer(doc, segs)
@@ -341,7 +193,7 @@ def test_the_floor_path_skips_feet_it_cannot_see_and_figures_not_standing():
     camera = _camera(20.0, 2.4)
     n = 60
     path = np.stack([np.linspace(-1.0, 1.0, n), np.full(n, 4.0)], axis=1)
-    track = _filmed(camera, path)
+    track = filmed(camera, path)
     contact, top = track.contact.copy(), track.top.copy()
     contact[20:30, 1] = top[20:30] + 0.5 * (contact[20:30, 1] - top[20:30])   # behind a table
     contact[40:45, 1] = track.aspect                                          # feet out of view
@@ -357,7 +209,7 @@ def test_upright_frames_are_slender_whole_figures_of_gait_segments():
     from eigenmotion.core.transfer.performer import upright_frames
 
     camera = _camera(20.0, 2.4)
-    track = _filmed(camera, _across_and_away(40))
+    track = filmed(camera, across_and_away(40))
     walk = [Segment("walk", 0, 39, 0.3, 1.0, True, (0.0, 0.0), ())]
     assert upright_frames(walk, track).all()
     lying = PersonTrack(track.first, track.aspect, track.contact, track.top,
@@ -393,7 +245,7 @@ def test_the_camera_takes_the_lens_the_footage_records():
     from eigenmotion.core.footage.lens import horizontal_fov
     from eigenmotion.core.params import FollowParams
 
-    track = _filmed(_camera(15.0, 2.2), _across_and_away(60))
+    track = filmed(_camera(15.0, 2.2), across_and_away(60))
     segs = [Segment("walk", 0, 59, 0.3, 1.0, True, (0.0, 30.0), ())]
     doc = {"fps": 25.0, "frame_count": 60, "size": list(SIZE), "track": track.to_json(),
            "focal_35mm": 26.0}
