@@ -19,11 +19,12 @@ the largest such turn in the truth itself, and the keyed speed and cadence
 the old keying gave (the library clip stretched over the segment).
 
 **Feet.** The keyed performances of those takes, retargeted onto the
-characters of ``../shared/data/avatars`` (three Quaternius characters and CesiumMan)
-and the bundled avatar (also with Mixamo's bone names), soles from their own
-skin, with the standing foot pinned and without: how much of the hips'
-travel over the floor the standing sole slips, how far the soles go under
-the floor, and how far the standing sole is off it.
+characters of ``../shared/data/avatars`` (three Quaternius characters and CesiumMan),
+the bundled avatar (also with Mixamo's bone names) and a Rigify human generated
+here (:mod:`tools.rigify_character`), soles from their own skin, with the standing
+foot pinned and without: how much of the hips' travel over the floor the standing
+sole slips, how far the soles go under the floor, and how far the standing sole is
+off it.
 
 **Fall onset.** Scripted takes: frames from the script's hips coming 10 cm
 down from where they were when its fall started to the keyed fall's. Le2i:
@@ -135,18 +136,25 @@ def print_take_totals(rows):
 RIGS = (("quaternius/modular_men_Casual.glb", "unity_quaternius"),
         ("quaternius/modular_men_Suit.glb", "unity_quaternius"),
         ("quaternius/modular_women_Adventurer.glb", "unity_quaternius"), ("CesiumMan.glb", "cesium_man"),
-        ("bundled avatar", "eigenmotion"), ("bundled avatar, Mixamo names", "mixamo"))
+        ("bundled avatar", "eigenmotion"), ("bundled avatar, Mixamo names", "mixamo"),
+        ("Rigify, generated (boxed skin)", "rigify"))
 AVATARS = ROOT.parent / "shared" / "data" / "avatars"
 
 
 def _open_rig(name, preset):
-    """The rig ``name`` opened in a fresh file: a glTF test character, or the bundled
+    """The rig ``name`` opened in a fresh file: a glTF test character, the bundled
     avatar (its bones renamed to Mixamo's for the Mixamo preset; Blender renames the
-    skin's vertex groups with them). None when the file is not there."""
+    skin's vertex groups with them), or a Rigify human generated here
+    (:mod:`tools.rigify_character`). None when the file is not there."""
     import bpy
 
     from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS
     from tools.avatar_footage import open_avatar
+    from tools.rigify_character import rigify_character
+
+    if name.startswith("Rigify"):
+        bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+        return rigify_character()[0]
 
     if name.startswith("bundled avatar"):
         arm, _ = open_avatar("average")

@@ -392,23 +392,14 @@ def test_bvh_export_bad_input(blend, tmp_path):
 
 def test_a_rigify_rig_is_keyed_through_its_controls(blend):
     """Rigify's deform bones follow its controls: keyed there, they would not move at all."""
-    import addon_utils
-
     from eigenmotion.addon.services.keying import key_motion_on, target_skeleton
     from eigenmotion.addon.services.rigify_controls import CONTROLS, LEVELS
     from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS, transfer
+    from tools.rigify_character import rigify_character
 
     bpy = blend
     assert sorted(CONTROLS) == sorted(c for level in LEVELS for c in level)
-    addon_utils.enable("rigify", default_set=True)
-    try:
-        bpy.ops.object.armature_human_metarig_add()
-        meta = bpy.context.object
-        bpy.ops.pose.rigify_generate()
-    finally:   # the tests after this one get Blender as it was
-        addon_utils.disable("rigify", default_set=True)
-    rig = next(o for o in bpy.data.objects if o.type == "ARMATURE" and o is not meta)
-    bpy.data.objects.remove(meta)
+    rig, _ = rigify_character()
     clip = build_clip("walk")
     action, preset = key_motion_on(rig, clip.deltas, clip.root)
     assert preset == "rigify (controls)"

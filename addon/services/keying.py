@@ -68,6 +68,22 @@ def armature_named(name):
     raise InputError(f"{name!r} is not an armature object in this file; {has}")
 
 
+def _copied_by(arm):
+    """{bone: the deform bone that copies its whole transform}: a bone parented to such a
+    bone moves with that deform bone. Rigify's deform bones copy its ``ORG-`` bones, and
+    its thighs hang from ``ORG-spine``: without this the legs would not travel with the
+    hips in the skeleton keying works on (a Rigify character's soles 8 cm under the floor)."""
+    out = {}
+    for pb in arm.pose.bones:
+        if not arm.data.bones[pb.name].use_deform:
+            continue
+        for c in pb.constraints:
+            if (c.type == "COPY_TRANSFORMS" and c.target == arm and c.subtarget
+                    and c.influence == 1.0 and not c.mute):
+                out.setdefault(c.subtarget, pb.name)
+    return out
+
+
 def target_skeleton(arm, mapping=None):
     """(TargetSkeleton, world rotation Q (3, 3), world scale) of an armature's rest pose;
     with a bone ``mapping``, the soles of its mapped feet and toes from the skin."""
@@ -79,7 +95,9 @@ def target_skeleton(arm, mapping=None):
     bones = list(arm.data.bones)
     order = {b.name: i for i, b in enumerate(bones)}
     heads = np.array([world[:3, :3] @ np.array(b.head_local) + world[:3, 3] for b in bones])
-    parents = tuple(order[b.parent.name] if b.parent else -1 for b in bones)
+    moves_as = _copied_by(arm)
+    parents = tuple(order[moves_as.get(b.parent.name, b.parent.name)] if b.parent else -1
+                    for b in bones)
     feet = {mapping[k] for k in ("Foot.L", "Foot.R", "Toes.L", "Toes.R") if k in (mapping or {})}
     soles = sole_points(arm, feet) if feet else ()
     return (TargetSkeleton(tuple(b.name for b in bones), parents, heads, soles), m3 / scale,

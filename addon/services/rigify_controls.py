@@ -83,12 +83,28 @@ def control_channels(arm, rot_a, offset_a, names, rest):
             for c in level:
                 _pose_control(arm, c, rot_a[t, index[CONTROLS[c]]], offset_a[t])
             layer.update()
+        _carry_hips_to(arm, offset_a[t], layer)
         for c in controls:
             quats[c][t] = arm.pose.bones[c].rotation_quaternion
         travel[t] = arm.pose.bones[ROOT_CONTROL].location
     channels = [(c, "rotation_quaternion", continuous_sign(quats[c])) for c in controls]
     channels.append((ROOT_CONTROL, "location", travel))
     return channels
+
+
+def _carry_hips_to(arm, offset, layer):
+    """Move the root control so that the hips' deform bone stands ``offset`` from its rest
+    head: the torso turns about its own pivot, above the hips, so its offset alone leaves
+    them a few centimetres off the path keying works out (everything hangs from it, so a
+    move of it moves all alike)."""
+    hips = CONTROLS["hips"]
+    miss = np.array(arm.data.bones[hips].head_local) + offset - np.array(arm.pose.bones[hips].head)
+    if np.abs(miss).max() > 1e-6:
+        pb = arm.pose.bones[ROOT_CONTROL]
+        m = np.array(pb.matrix)
+        m[:3, 3] += miss
+        pb.matrix = mathutils.Matrix(m.tolist())
+        layer.update()
 
 
 def _pose_control(arm, name, turn, offset):
