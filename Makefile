@@ -21,7 +21,7 @@ test: setup
 
 # One code path for Blender 4.2 LTS, 4.5 LTS and 5.0: register, build a small database,
 # capture, key onto other rigs, install the zip, teach footage, in each older Blender's own venv.
-SMOKE := tests/test_addon.py tests/test_keying.py tests/test_extension_install.py \
+SMOKE := tests/test_addon.py tests/test_keying.py tests/test_rigify.py tests/test_extension_install.py \
 	tests/test_database_build.py::test_operator_and_cli_build_identical_databases \
 	tests/test_capture.py::test_pick_up_footage_is_captured_as_pick_up \
 	tests/test_footage_entries.py::test_cli_and_operator_add_the_same_entries tests/test_panels.py
