@@ -6,7 +6,7 @@ row of the figure, and the middle of what touches it) is where a camera model
 puts the person on the floor; the top and the contact give the figure's
 height, from which the camera's scale follows; the middle of the head (the top
 tenth of the figure) over the contact says which way the picture's verticals
-lean, from which the camera's focal length follows; the spread of the lowest
+lean, from which the camera's tilt follows; the spread of the lowest
 quarter of the figure opens and closes with every step, which gives the
 cadence. Coordinates are in units of the picture's width (x right, y down),
 whatever the working resolution was, so they hold for the footage itself.
@@ -95,7 +95,7 @@ class PersonTrack:
             arrays = [np.array([np.nan if v is None else float(v) for v in doc[k]])
                       for k in ("contact_x", "contact_y", "top", "spread", "width", "cut")]
             first, aspect = int(doc["first_frame"]), float(doc["aspect"])
-            # Tracks written before the head was kept have none: no focal length from them.
+            # Tracks written before the head was kept have none: no lean is read from them.
             head = np.array([np.nan if v is None else float(v)
                              for v in doc.get("head_x", [None] * len(doc["top"]))])
         except (KeyError, TypeError, ValueError) as exc:
