@@ -271,3 +271,21 @@ def test_frames_decoded_ahead_are_the_frames_decoded_in_line(tmp_path):
     for prefetch in (0, 4):
         with pytest.raises(InputError, match="missing.avi: cannot open this video"):
             list(iter_frames(str(tmp_path / "missing.avi"), prefetch=prefetch))
+
+
+@pytest.mark.parametrize("width", [160, 256, 394, 427, 229])
+def test_shrinking_by_any_factor_stays_an_area_average(width):
+    """Oracle: OpenCV's area resampling. By a whole factor it is what ``to_width`` does;
+    by any other, halving first then interpolating stays within a grey level of it."""
+    from eigenmotion.core.footage.video import to_width
+
+    rng = np.random.default_rng(0)
+    frame = cv2.GaussianBlur(rng.integers(0, 256, (720, 1280, 3), dtype=np.uint8), (0, 0), 4.0)
+    got = to_width(frame, width)
+    want = cv2.resize(frame, (width, int(round(720 * width / 1280))), interpolation=cv2.INTER_AREA)
+    assert got.shape == want.shape and got.dtype == np.uint8
+    diff = np.abs(got.astype(int) - want)
+    if 1280 % width == 0:
+        assert diff.max() == 0
+    else:
+        assert diff.mean() < 0.5 and diff.max() <= 3

@@ -235,9 +235,10 @@ def _width_for(height, width, person_pixels, native_size):
 
 def _whole_factor_width(wanted, native_width, native_height):
     """``wanted``, or the smallest width up to 1.5× it that divides the footage by a
-    whole number in both directions: area resampling by a whole factor takes a third
-    of the time of any other factor (0.8 against 2.4 ms a 1280×720 frame), more than
-    decoding the frame."""
+    whole number in both directions: an exact area average (:func:`~.video.to_width`),
+    and the wider picture keeps detail. Without it the rendered benchmark's answers were
+    the same, 1.04-1.17x faster, but its silhouettes without a plate overlapped the
+    plate's by 0.694 against 0.722 (``docs/benchmarks.md``)."""
     common = math.gcd(int(native_width), int(native_height))
     fits = [native_width // k for k in range(1, common + 1)
             if common % k == 0 and wanted <= native_width // k <= 1.5 * wanted]
