@@ -256,10 +256,11 @@ def to_width(frame, width):
 
     Shrinking averages the pixels each new one covers (area resampling) where the
     footage is a whole number of times the size; otherwise it is halved by area
-    while it is at least twice as wide, then interpolated the rest of the way (less
-    than 2×, so nothing is skipped). OpenCV's area resampling by a fraction costs
-    4 ms a 1280×720 frame to 394 pixels wide, more than decoding it; this way 0.5 ms,
-    within 0.2 grey levels of it on average.
+    while it is at least twice as wide (and of even size), then interpolated the
+    rest of the way where that is less than 2× (so nothing is skipped), else
+    averaged. OpenCV's area resampling by a fraction costs 4 ms a 1280×720 frame
+    to 394 pixels wide, more than decoding it; this way 0.5 ms, within 0.2 grey
+    levels of it on average.
     """
     h, w = frame.shape[:2]
     if w == width:
@@ -272,4 +273,7 @@ def to_width(frame, width):
                            interpolation=cv2.INTER_AREA)
     if frame.shape[1] == width:
         return frame
-    return cv2.resize(frame, size, interpolation=cv2.INTER_LINEAR)
+    # Under 2x interpolation skips no pixel; an odd size stops the halving earlier, and
+    # area resampling does the rest.
+    last = cv2.INTER_LINEAR if frame.shape[1] < 2 * width else cv2.INTER_AREA
+    return cv2.resize(frame, size, interpolation=last)

@@ -206,7 +206,7 @@ def fit_footage_camera(track, size, upright, elevation_deg=0.0,
     prior = _prior_pitch(seen.contact, seen.top, size, focal, elevation_deg)
     keep = np.ones(use.size, bool)
     for _ in range(TRIM_ROUNDS):
-        pitch, height, _ = _best_camera(seen.take(keep), size, focal, prior, person_height, fixed)
+        pitch, height = _best_camera(seen.take(keep), size, focal, prior, person_height, fixed)
         # Frames where the figure is much shorter than a standing person there would be
         # (crouched, lying, legs hidden) are not upright after all: fit again without them.
         predicted = _predicted_tops(seen.contact, size, focal, np.radians(pitch), [height],
@@ -235,7 +235,7 @@ class _Seen:
 
 
 def _best_camera(seen, size, focal, prior, person_height, fixed):
-    """(pitch, height, cost) of least cost on a grid, then refined around the best;
+    """(pitch, height) of least cost on a grid, then refined around the best;
     ``fixed`` is (pitch, height), each None or known."""
     pitch_deg, camera_height = fixed
     pitches = np.arange(-30.0, 89.5, 1.0) if pitch_deg is None else np.array([float(pitch_deg)])
@@ -246,15 +246,15 @@ def _best_camera(seen, size, focal, prior, person_height, fixed):
         raise InputError("nobody is seen standing with their feet on the floor, so the "
                          "camera's height cannot be found: give it (camera height)")
     i, j = np.unravel_index(int(np.nanargmin(costs)), costs.shape)
-    pitch, height, cost = float(pitches[i]), float(heights[j]), float(costs[i, j])
+    pitch, height = float(pitches[i]), float(heights[j])
     if pitch_deg is None or camera_height is None:
         fine_p = np.arange(pitch - 1.0, pitch + 1.0, 0.1) if pitch_deg is None else pitches
         fine_h = height * np.exp(np.linspace(-0.05, 0.05, 21)) if camera_height is None else heights
         fine = np.array([_costs(seen, size, focal, p, fine_h, person_height, prior)
                          for p in fine_p])
         i, j = np.unravel_index(int(np.nanargmin(fine)), fine.shape)
-        pitch, height, cost = float(fine_p[i]), float(fine_h[j]), float(fine[i, j])
-    return pitch, height, cost
+        pitch, height = float(fine_p[i]), float(fine_h[j])
+    return pitch, height
 
 
 def _prior_pitch(contact, top, size, focal, elevation_deg):
@@ -299,7 +299,7 @@ def _lean_misses(seen, tall, size, focal, pitch):
     """
     low = seen.contact[:, 1] - CONTACT_SHARE / 2.0 * tall
     slope = _vertical_slopes(np.stack([seen.contact[:, 0], low], axis=1), size, focal, pitch)
-    misses = ((seen.head - seen.contact[:, 0]) / (LEAN_SPAN * tall) + slope) * LEAN_SPAN / LEAN_NOISE
+    misses = ((seen.head - seen.contact[:, 0]) / tall + LEAN_SPAN * slope) / LEAN_NOISE
     out = np.zeros(misses.shape)
     known = np.isfinite(misses)
     for g in np.unique(seen.group[known]):

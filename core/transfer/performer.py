@@ -75,11 +75,17 @@ def field_of_view(doc, params):
     return float(params.unknown_field_of_view)
 
 
+def _track_rows(segment, track):
+    """The slice of ``track``'s rows that ``segment``'s frames cover."""
+    return slice(max(0, segment.start_frame - track.first),
+                 max(0, segment.end_frame - track.first + 1))
+
+
 def segment_groups(segments, track):
     """int (n,): the segment each track row is in (-1 for none), in order."""
     groups = np.full(track.n_frames, -1)
     for k, s in enumerate(segments):
-        groups[max(0, s.start_frame - track.first):max(0, s.end_frame - track.first + 1)] = k
+        groups[_track_rows(s, track)] = k
     return groups
 
 
@@ -98,7 +104,7 @@ def upright_frames(segments, track):
     up = np.zeros(track.n_frames, bool)
     for s in segments:
         if loops(s.motion):
-            up[max(0, s.start_frame - track.first):max(0, s.end_frame - track.first + 1)] = True
+            up[_track_rows(s, track)] = True
     with np.errstate(invalid="ignore"):
         slender = (track.contact[:, 1] - track.top) >= UPRIGHT_ASPECT * track.width
     up &= track.whole & slender
