@@ -8,8 +8,9 @@ import pytest
 from conftest import SHARED_DATA
 
 from eigenmotion.core import InputError
+from eigenmotion.core.footage.extractor import MIN_AREA, SilhouetteExtractor
 from eigenmotion.core.footage.silhouettes import silhouettes
-from eigenmotion.core.footage.video import iter_frames, sample_frames
+from eigenmotion.core.footage.video import iter_frames, sample_frames, to_width
 
 LE2I = SHARED_DATA / "le2i"
 
@@ -206,6 +207,35 @@ def test_a_small_person_in_high_resolution_footage_is_worked_at_more_pixels(tmp_
         .shape[1] == 160
 
 
+def test_a_person_too_small_for_the_probe_is_worked_at_the_footage_width(tmp_path):
+    """With a clean plate the first two seconds are decoded at four times the working
+    width to measure the person; one 20 pixels tall in 1280x720 footage is 10 pixels
+    there and asks for the footage's own width. Oracle: from the third second on, the
+    silhouettes are the extractor's on the footage's own frames (lossless, so exactly),
+    every frame once and in order."""
+    rng = np.random.default_rng(4)
+    wall = cv2.resize(rng.integers(90, 220, (45, 80, 3)).astype(np.uint8), (1280, 720),
+                      interpolation=cv2.INTER_NEAREST)
+    frames = []
+    for t in range(80):
+        frame = wall.copy()
+        cv2.rectangle(frame, (301 + 4 * t, 500), (317 + 4 * t, 519), (25, 25, 25), -1)
+        frames.append(frame)
+    video = tmp_path / "far.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"FFV1"), 25.0, (1280, 720))
+    for frame in frames:
+        writer.write(frame)
+    writer.release()
+    masks = list(silhouettes(str(video), plate=wall))
+    assert [i for i, _ in masks] == list(range(80))
+    assert all(m.shape == (720, 1280) for _, m in masks)
+    own = SilhouetteExtractor(wall, min_area=MIN_AREA * (160 / 1280) ** 2)
+    expected = [own(frame) for _, frame in iter_frames(str(video))]
+    assert all((masks[t][1] == expected[t]).all() for t in range(50, 80))
+    rows = np.flatnonzero(masks[70][1].any(axis=1))
+    assert rows.size and 16 <= rows[-1] - rows[0] + 1 <= 24
+
+
 def test_sample_frames_reads_frames_spread_over_the_range(tmp_path):
     """Seeking, not decoding everything: frame k of the clip is drawn with k pixels lit."""
     frames = []
@@ -264,6 +294,12 @@ def test_frames_decoded_ahead_are_the_frames_decoded_in_line(tmp_path):
         in_line = list(iter_frames(str(video), start, end, every, prefetch=0))
         assert [i for i, _ in ahead] == [i for i, _ in in_line] and len(ahead) > 5
         assert all((a == b).all() for (_, a), (_, b) in zip(ahead, in_line))
+        # Shrunk as decoded (on the decoding thread, or in line) = shrunk afterwards.
+        for prefetch in (4, 0):
+            small = list(iter_frames(str(video), start, end, every, prefetch, width=80))
+            assert [i for i, _ in small] == [i for i, _ in in_line]
+            assert all(a.shape[1] == 80 and (a == to_width(b, 80)).all()
+                       for (_, a), (_, b) in zip(small, in_line))
     frames = iter_frames(str(video), prefetch=2)
     next(frames), next(frames)
     frames.close()
@@ -273,11 +309,11 @@ def test_frames_decoded_ahead_are_the_frames_decoded_in_line(tmp_path):
             list(iter_frames(str(tmp_path / "missing.avi"), prefetch=prefetch))
 
 
-@pytest.mark.parametrize("width", [160, 256, 394, 427, 229])
+@pytest.mark.parametrize("width", [160, 256, 394, 427, 229, 640])
 def test_shrinking_by_any_factor_stays_an_area_average(width):
-    """Oracle: OpenCV's area resampling. By a whole factor it is what ``to_width`` does;
-    by any other, halving first then interpolating stays within a grey level of it."""
-    from eigenmotion.core.footage.video import to_width
+    """Oracle: OpenCV's area resampling. By an odd whole factor it is what ``to_width``
+    does; by an even one (halved first, rounding at each halving) or any other (halved,
+    then interpolated) it stays within half a grey level of it on average."""
 
     rng = np.random.default_rng(0)
     frame = cv2.GaussianBlur(rng.integers(0, 256, (720, 1280, 3), dtype=np.uint8), (0, 0), 4.0)
@@ -285,7 +321,7 @@ def test_shrinking_by_any_factor_stays_an_area_average(width):
     want = cv2.resize(frame, (width, int(round(720 * width / 1280))), interpolation=cv2.INTER_AREA)
     assert got.shape == want.shape and got.dtype == np.uint8
     diff = np.abs(got.astype(int) - want)
-    if 1280 % width == 0:
+    if 1280 % width == 0 and (1280 // width) % 2 == 1:
         assert diff.max() == 0
     else:
         assert diff.mean() < 0.5 and diff.max() <= 3

@@ -29,6 +29,13 @@ def differs(difference, threshold):
     return cv2.transform(difference * difference, np.ones((1, 3), np.float32)) > threshold ** 2
 
 
+def _scaled(image, gain):
+    """float32 ``image`` (h, w, 3) with each channel times ``gain`` (3,). A colour
+    transform by the diagonal matrix: numpy's broadcast over a last axis of 3 took
+    0.89 ms a 394x222 frame, this 0.11 ms, the same numbers."""
+    return cv2.transform(image, np.diag(np.asarray(gain, np.float32)))
+
+
 class SilhouetteExtractor:
     """Background subtraction with shadow suppression, morphology and blob tracking.
 
@@ -110,7 +117,6 @@ class SilhouetteExtractor:
         p = plate.astype(np.float32)
         self._plate_f = p
         self._plate_sum = (cv2.transform(p, np.ones((1, 3), np.float32)) + 1.0).reshape(-1)
-        self._plate_chroma = p.reshape(-1, 3) / self._plate_sum[:, None]
 
     def __call__(self, frame):
         """Silhouette (uint8 0/255, plate shape) of the person in one BGR frame."""
@@ -126,7 +132,7 @@ class SilhouetteExtractor:
                 self._apply_gain = bool(np.abs(self._g - 1.0).max() > 0.005)
             self._frames += 1
             if self._apply_gain:
-                f *= self._g
+                f = _scaled(f, self._g)
         self._seen = (small, self._g if self.compensate_gain and self._apply_gain else None)
         fg = differs(f - self._plate_f, self.threshold)
         # The shadow test only where the colour changed: a few percent of the frame.
@@ -134,7 +140,10 @@ class SilhouetteExtractor:
         px = f.reshape(-1, 3)[changed]
         s = px.sum(axis=1) + 1.0
         ratio = s / self._plate_sum[changed]
-        chroma = np.abs(px / s[:, None] - self._plate_chroma[changed]).sum(axis=1)
+        # Chromaticity at the changed pixels only: the plate's, over the whole picture,
+        # cost a running background 1.8 ms a 394x222 frame each time it moved.
+        plate_chroma = self._plate_f.reshape(-1, 3)[changed] / self._plate_sum[changed, None]
+        chroma = np.abs(px / s[:, None] - plate_chroma).sum(axis=1)
         shadow = (ratio > self.shadow_ratio[0]) & (ratio < self.shadow_ratio[1]) & \
             (chroma < self.chroma_tolerance)
         mask = np.zeros(fg.size, np.uint8)
@@ -206,7 +215,7 @@ class SilhouetteExtractor:
         small, gain = self._seen
         if gain is None:
             return small
-        return np.clip(small.astype(np.float32) * gain, 0, 255).astype(np.uint8)
+        return np.clip(_scaled(small.astype(np.float32), gain), 0, 255).astype(np.uint8)
 
     def _held_area(self):
         """The last silhouette grown by the closing kernel: the person and their edges."""

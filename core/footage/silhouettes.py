@@ -28,6 +28,7 @@ from .video import iter_frames, open_footage, sample_frames, to_width
 __all__ = ["RunningPlate", "SilhouetteExtractor", "silhouettes"]
 
 PERSON_PIXELS = 24  # the person's height worked at, at least: half the template's (see silhouettes)
+PROBE_FRAMES = 12  # frames the person's height is measured on (their median)
 CACHE_BYTES = 64 * 2 ** 20  # working frames kept between the two passes (~45 s at 160x120)
 
 
@@ -35,6 +36,9 @@ def _first_pass(path, start, end, width, every, cache_bytes):
     """Plate samples (every ``every``-th working frame) and, while they fit in
     ``cache_bytes``, all working frames, so that a short clip is decoded once."""
     samples, cache, size = [], [], 0
+    # Shrunk here, not on the decoding thread: this pass keeps its thread idle, and
+    # decoding is what it waits on (no-plate 1280x720 capture 170 -> 150 frames a second
+    # with the shrinking moved there).
     for i, frame in iter_frames(path, start, end):
         small = to_width(frame, width)
         if (i - start) % every == 0:
@@ -111,7 +115,7 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
         running.bootstrap(samples)
         running.plate, _ = repair_plate(running.plate, samples, detector)
     frames = cache if cache is not None else \
-        ((i, to_width(f, width)) for i, f in iter_frames(path, start, end))
+        iter_frames(path, start, end, width=width)
     ex = SilhouetteExtractor(running.plate, min_area=min_area)
     # The median of the whole clip is its background: nothing in it is learnt away (a
     # person who sits or lies still stays in view) until the picture changes as a whole.
@@ -153,43 +157,71 @@ def _clip_start(path, start, end, width, info, running, detector, n_samples, cac
 def _against_plate(path, start, end, plate, width, person_pixels, info, lead_seconds=2.0):
     """Silhouettes against a clean plate, at the working width the person's size asks for.
 
-    The person is measured on the first ``lead_seconds`` of frames, kept at up to four
-    times ``width`` and then worked like the rest, so that footage is decoded once; only
-    when nobody shows in them is the width measured on a dozen frames read by seeking.
+    The person is measured on :data:`PROBE_FRAMES` frames spread over the first
+    ``lead_seconds`` (of a shorter clip, over its start, at the same spacing), as they
+    are decoded; those seconds are kept at up to four times ``width`` and then worked
+    like the rest, so that footage is decoded once. Only when nobody shows in them is
+    the width measured on a dozen frames read by seeking.
     """
-    frames = iter_frames(path, start, end)
+    probe = min(info.width, 4 * width)
+    # Shrunk to the probe's width as decoded; the extractor takes them on to its own.
+    frames = iter_frames(path, start, end, width=probe)
     wider = width
     lead = []
     if info.width > width:
-        probe = min(info.width, 4 * width)
+        n_lead = max(2, int(lead_seconds * info.fps))
+        every = max(1, n_lead // PROBE_FRAMES)
+        # Measured as the frames come, while the next ones decode: 60-85 ms a clip of
+        # 1280x720 that capture used to spend after reading the first seconds.
+        gauge = _HeightGauge(to_width(plate, probe), MIN_AREA * (width / probe) ** 2)
         for i, frame in frames:
-            lead.append((i, to_width(frame, probe)))
-            if len(lead) >= max(2, int(lead_seconds * info.fps)):
+            if len(lead) % every == 0 and len(lead) < every * PROBE_FRAMES:
+                gauge.add(frame)
+            lead.append((i, frame))
+            if len(lead) >= n_lead:
                 break
-        height = _probe_height([f for _, f in lead], to_width(plate, probe), width) if lead else 0.0
+        height = gauge.height * width / probe
         if height == 0.0:   # nobody in the first seconds: look over the whole range
             last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
             wider = _working_width(path, start, last, [], None, width, person_pixels,
                                    (info.width, info.height), clean_plate=plate)
         else:
             wider = _width_for(height, width, person_pixels, (info.width, info.height))
+        if wider > probe and lead:  # a person too small for the probe: the rest wider
+            frames.close()
+            frames = iter_frames(path, lead[-1][0] + 1, end, width=wider)
     ex = SilhouetteExtractor(to_width(plate, wider), min_area=MIN_AREA * (width / wider) ** 2)
     for i, frame in itertools.chain(lead, frames):
         yield i, ex(frame)
 
 
-def _person_height(samples, plate=None, min_area=MIN_AREA, n=12):
+def _person_height(samples, plate=None, min_area=MIN_AREA, n=PROBE_FRAMES):
     """Median height (pixels) of the person's silhouette in ``n`` of ``samples`` against
     ``plate`` (default: their median), or 0 when none shows one."""
     if plate is None:
         plate = np.median(np.stack(samples), axis=0).astype(np.uint8)
-    extract = SilhouetteExtractor(plate, min_area=min_area)
-    heights = []
+    gauge = _HeightGauge(plate, min_area)
     for sample in samples[::max(1, len(samples) // n)][:n]:
-        rows = np.flatnonzero(extract(sample).any(axis=1))
+        gauge.add(sample)
+    return gauge.height
+
+
+class _HeightGauge:
+    """The person's height (pixels) in frames given one at a time against ``plate``:
+    the median over the frames where a silhouette shows, 0 while none has."""
+
+    def __init__(self, plate, min_area):
+        self._extract = SilhouetteExtractor(plate, min_area=min_area)
+        self._heights = []
+
+    def add(self, frame):
+        rows = np.flatnonzero(self._extract(frame).any(axis=1))
         if rows.size:
-            heights.append(rows[-1] - rows[0] + 1)
-    return float(np.median(heights)) if heights else 0.0
+            self._heights.append(rows[-1] - rows[0] + 1)
+
+    @property
+    def height(self):
+        return float(np.median(self._heights)) if self._heights else 0.0
 
 
 def _working_width(path, start, end, samples, plate, width, person_pixels, native_size,
