@@ -311,9 +311,8 @@ def test_frames_decoded_ahead_are_the_frames_decoded_in_line(tmp_path):
 
 @pytest.mark.parametrize("width", [160, 256, 394, 427, 229, 640])
 def test_shrinking_by_any_factor_stays_an_area_average(width):
-    """Oracle: OpenCV's area resampling. By an odd whole factor it is what ``to_width``
-    does; by an even one (halved first, rounding at each halving) or any other (halved,
-    then interpolated) it stays within half a grey level of it on average."""
+    """Oracle: OpenCV's area resampling. By a whole factor it is what ``to_width`` does;
+    by any other, halving first then interpolating stays within a grey level of it."""
 
     rng = np.random.default_rng(0)
     frame = cv2.GaussianBlur(rng.integers(0, 256, (720, 1280, 3), dtype=np.uint8), (0, 0), 4.0)
@@ -321,7 +320,7 @@ def test_shrinking_by_any_factor_stays_an_area_average(width):
     want = cv2.resize(frame, (width, int(round(720 * width / 1280))), interpolation=cv2.INTER_AREA)
     assert got.shape == want.shape and got.dtype == np.uint8
     diff = np.abs(got.astype(int) - want)
-    if 1280 % width == 0 and (1280 // width) % 2 == 1:
+    if 1280 % width == 0:
         assert diff.max() == 0
     else:
         assert diff.mean() < 0.5 and diff.max() <= 3

@@ -124,7 +124,7 @@ def iter_frames(path, start=0, end=None, every=1, prefetch=None, width=None):
     nearer the decoding rate. The frames and their order are the same either way.
     With ``width`` each frame is shrunk to it (:func:`to_width`) as it is decoded,
     on that thread too: OpenCV resizes without the lock as well, and a 1280x720
-    frame's shrinking (0.3-0.5 ms) is then off the thread that works it.
+    frame's shrinking (0.4-0.9 ms) is then off the thread that works it.
     """
     path = pathlib.Path(path)
     if path.is_dir():
@@ -259,38 +259,26 @@ def read_plate(path, shown=None):
 def to_width(frame, width):
     """``frame`` resized to ``width`` pixels wide, aspect kept (itself if it is).
 
-    Shrinking averages the pixels each new one covers (area resampling). By a whole
-    factor, each factor of 2 is taken by halving first (OpenCV's 2x area path: 0.49
-    ms a 1280x720 frame to 160 pixels against 0.91 ms in one step, each halving
-    rounding to a grey level), the odd rest in one step. By any other factor it is
-    halved while at least twice as wide (and of even size), then interpolated the
-    rest of the way where that is less than 2x (so nothing is skipped), else
-    averaged: OpenCV's area resampling by a fraction costs 4 ms a 1280x720 frame to
-    394 pixels wide, more than decoding it; this way 0.5 ms, within 0.2 grey levels
-    of it on average.
+    Shrinking averages the pixels each new one covers (area resampling) where the
+    footage is a whole number of times the size; otherwise it is halved by area
+    while it is at least twice as wide (and of even size), then interpolated the
+    rest of the way where that is less than 2× (so nothing is skipped), else
+    averaged. OpenCV's area resampling by a fraction costs 4 ms a 1280×720 frame
+    to 394 pixels wide, more than decoding it; this way 0.5 ms, within 0.2 grey
+    levels of it on average.
     """
     h, w = frame.shape[:2]
     if w == width:
         return frame
     size = (width, int(round(h * width / w)))
-    if width > w:
+    if width > w or (w % size[0] == 0 and h % size[1] == 0):
         return cv2.resize(frame, size, interpolation=cv2.INTER_AREA)
-    whole = w % size[0] == 0 and h % size[1] == 0 and w // size[0] == h // size[1]
-    while _halvable(frame.shape, width, whole):
+    while frame.shape[1] >= 2 * width and frame.shape[1] % 2 == 0 and frame.shape[0] % 2 == 0:
         frame = cv2.resize(frame, (frame.shape[1] // 2, frame.shape[0] // 2),
                            interpolation=cv2.INTER_AREA)
     if frame.shape[1] == width:
         return frame
-    # Under 2x interpolation skips no pixel; an odd size or an odd whole factor stops the
-    # halving earlier, and area resampling does the rest.
+    # Under 2x interpolation skips no pixel; an odd size stops the halving earlier, and
+    # area resampling does the rest.
     last = cv2.INTER_LINEAR if frame.shape[1] < 2 * width else cv2.INTER_AREA
     return cv2.resize(frame, size, interpolation=last)
-
-
-def _halvable(shape, width, whole):
-    """Whether a frame of ``shape`` is halved on its way to ``width``: of even size, at
-    least twice as wide, and, shrinking by a ``whole`` factor, while that factor is even."""
-    h, w = shape[:2]
-    if w % 2 or h % 2 or w < 2 * width:
-        return False
-    return not whole or (w // width) % 2 == 0
