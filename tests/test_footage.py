@@ -173,19 +173,27 @@ def test_a_whole_frame_change_is_an_event_not_a_person(tmp_path):
     assert np.median(found) > 0.8
 
 
+def hd_walk(seed, n, x, step, corner):
+    """A textured 1280x720 wall and ``n`` frames of it with a dark box (the person), its
+    top left corner on row 500 at ``x + step * t``, its far corner ``corner`` (dx, dy)
+    pixels from it."""
+    rng = np.random.default_rng(seed)
+    wall = cv2.resize(rng.integers(90, 220, (45, 80, 3)).astype(np.uint8), (1280, 720),
+                      interpolation=cv2.INTER_NEAREST)
+    frames = []
+    for t in range(n):
+        frame = wall.copy()
+        left = x + step * t
+        cv2.rectangle(frame, (left, 500), (left + corner[0], 500 + corner[1]), (25, 25, 25), -1)
+        frames.append(frame)
+    return wall, frames
+
+
 def test_a_small_person_in_high_resolution_footage_is_worked_at_more_pixels(tmp_path):
     """1280×720, a person 60 pixels tall: at the default 160-pixel working width they
     would be under 8 pixels, too small to be found at all; the working width is
     raised until they are at least 24 pixels tall, with or without a clean plate."""
-    rng = np.random.default_rng(3)
-    wall = cv2.resize(rng.integers(90, 220, (45, 80, 3)).astype(np.uint8), (1280, 720),
-                      interpolation=cv2.INTER_NEAREST)
-    frames = []
-    for t in range(60):
-        frame = wall.copy()
-        x = 300 + 6 * t
-        cv2.rectangle(frame, (x, 500), (x + 18, 560), (25, 25, 25), -1)
-        frames.append(frame)
+    wall, frames = hd_walk(3, 60, x=300, step=6, corner=(18, 60))
     video = write_video(tmp_path / "hd.avi", frames)
     # The same rule with the running background and with a clean plate.
     for plate in (None, wall):
@@ -213,14 +221,7 @@ def test_a_person_too_small_for_the_probe_is_worked_at_the_footage_width(tmp_pat
     there and asks for the footage's own width. Oracle: from the third second on, the
     silhouettes are the extractor's on the footage's own frames (lossless, so exactly),
     every frame once and in order."""
-    rng = np.random.default_rng(4)
-    wall = cv2.resize(rng.integers(90, 220, (45, 80, 3)).astype(np.uint8), (1280, 720),
-                      interpolation=cv2.INTER_NEAREST)
-    frames = []
-    for t in range(80):
-        frame = wall.copy()
-        cv2.rectangle(frame, (301 + 4 * t, 500), (317 + 4 * t, 519), (25, 25, 25), -1)
-        frames.append(frame)
+    wall, frames = hd_walk(4, 80, x=301, step=4, corner=(16, 19))
     video = tmp_path / "far.avi"
     writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"FFV1"), 25.0, (1280, 720))
     for frame in frames:
