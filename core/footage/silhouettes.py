@@ -115,7 +115,7 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
         running.bootstrap(samples)
         running.plate, _ = repair_plate(running.plate, samples, detector)
     frames = cache if cache is not None else \
-        iter_frames(path, start, end, width=width)
+        ((i, to_width(f, width)) for i, f in iter_frames(path, start, end))
     ex = SilhouetteExtractor(running.plate, min_area=min_area)
     # The median of the whole clip is its background: nothing in it is learnt away (a
     # person who sits or lies still stays in view) until the picture changes as a whole.
