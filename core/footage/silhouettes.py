@@ -15,7 +15,6 @@ events, blob tracking). The working resolution is chosen from the person's
 size in pixels, not fixed.
 """
 
-import itertools
 import math
 
 import numpy as np
@@ -166,21 +165,11 @@ def _against_plate(path, start, end, plate, width, person_pixels, info, lead_sec
     probe = min(info.width, 4 * width)
     # Shrunk to the probe's width as decoded; the extractor takes them on to its own.
     frames = iter_frames(path, start, end, width=probe)
-    wider = width
-    lead = []
-    if info.width > width:
-        n_lead = max(2, int(lead_seconds * info.fps))
-        every = max(1, n_lead // PROBE_FRAMES)
-        # Measured as the frames come, while the next ones decode: 60-85 ms a clip of
-        # 1280x720 that capture used to spend after reading the first seconds.
-        gauge = _HeightGauge(to_width(plate, probe), MIN_AREA * (width / probe) ** 2)
-        for i, frame in frames:
-            if len(lead) % every == 0 and len(lead) < every * PROBE_FRAMES:
-                gauge.add(frame)
-            lead.append((i, frame))
-            if len(lead) >= n_lead:
-                break
-        height = gauge.height * width / probe
+    if info.width <= width:
+        ex = SilhouetteExtractor(to_width(plate, width))
+    else:
+        lead, height, ex, worked = _first_seconds(frames, plate, width, probe,
+                                                  max(2, int(lead_seconds * info.fps)))
         if height == 0.0:   # nobody in the first seconds: look over the whole range
             last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
             wider = _working_width(path, start, last, [], None, width, person_pixels,
@@ -190,9 +179,36 @@ def _against_plate(path, start, end, plate, width, person_pixels, info, lead_sec
         if wider > probe and lead:  # a person too small for the probe: the rest wider
             frames.close()
             frames = iter_frames(path, lead[-1][0] + 1, end, width=wider)
-    ex = SilhouetteExtractor(to_width(plate, wider), min_area=MIN_AREA * (width / wider) ** 2)
-    for i, frame in itertools.chain(lead, frames):
+        if wider != width:   # the lead worked again, at the wider width
+            ex = SilhouetteExtractor(to_width(plate, wider),
+                                     min_area=MIN_AREA * (width / wider) ** 2)
+            worked = ((i, ex(frame)) for i, frame in lead)
+        yield from worked
+    for i, frame in frames:
         yield i, ex(frame)
+
+
+def _first_seconds(frames, plate, width, probe, n_lead):
+    """The first ``n_lead`` of ``frames`` (at the ``probe`` width), the person's height in
+    them at ``width`` (:class:`_HeightGauge`, 0 if nobody shows), and the extractor at
+    ``width`` with the silhouettes it found in them.
+
+    Both are worked as the frames come, while the next ones decode: the height took
+    60-85 ms a 1280x720 clip, and the lead's silhouettes as long again, after its
+    frames were read. The silhouettes are the ones capture keeps when the person is big
+    enough at ``width`` (most footage); otherwise the lead is worked again, wider."""
+    every = max(1, n_lead // PROBE_FRAMES)
+    gauge = _HeightGauge(to_width(plate, probe), MIN_AREA * (width / probe) ** 2)
+    ex = SilhouetteExtractor(to_width(plate, width))
+    lead, worked = [], []
+    for i, frame in frames:
+        if len(lead) % every == 0 and len(lead) < every * PROBE_FRAMES:
+            gauge.add(frame)
+        lead.append((i, frame))
+        worked.append((i, ex(frame)))
+        if len(lead) >= n_lead:
+            break
+    return lead, gauge.height * width / probe, ex, worked
 
 
 def _person_height(samples, plate=None, min_area=MIN_AREA, n=PROBE_FRAMES):
