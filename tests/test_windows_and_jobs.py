@@ -24,7 +24,7 @@ def test_capture_schedule_ends_every_stride_from_the_first_frame():
     assert [(w.start, w.end) for w in windows if w.end == 10] == [(7, 10), (5, 10)]
     for w in windows:  # each window is the template of exactly its frames
         own = plan.window(w.start, w.end, clip[w.start - 5:w.end - 4] > 0)
-        assert own.empty == w.empty
+        assert own.empty == w.empty and own.cut == w.cut
         if w.template is not None:
             np.testing.assert_array_equal(own.template, w.template)
     assert any(w.template is not None for w in windows)
