@@ -59,9 +59,10 @@ class Window:
 CUT_SHARE = 0.2   # of the figure's height: more than a foot is long (about 0.15 of a body)
 
 
-def frame_cut(mask):
+def frame_cut(mask, box=None):
     """Which edges of the picture cut one frame's figure through the body: bool (4,) for
     the bottom, top, left and right edge (all False when nobody is in the frame).
+    ``box`` is the figure's ``cv2.boundingRect`` (x, y, w, h) where the caller has it.
 
     The picture cuts the body on an edge where the figure meets it along one unbroken
     stretch longer than :data:`CUT_SHARE` of the figure's height in the picture: hips or
@@ -70,8 +71,9 @@ def frame_cut(mask):
     long, a hand at the side less, and leave the body whole.
     """
     mask = np.asarray(mask) > 0
-    x, y, w, h = cv2.boundingRect(mask.view(np.uint8))   # one pass, in C: most frames
-    height, width = mask.shape                           # touch no edge at all
+    # One pass, in C: most frames touch no edge at all.
+    x, y, w, h = cv2.boundingRect(mask.view(np.uint8)) if box is None else box
+    height, width = mask.shape
     touches = (y + h == height, y == 0 and h > 0, x == 0 and w > 0, x + w == width)
     if h == 0 or not any(touches):
         return np.zeros(4, bool)
@@ -211,8 +213,9 @@ class WindowCutter:
             self._first = index
         self._last = index
         self._buffer.append(np.asarray(mask) > 0)
-        self._cuts.append(frame_cut(self._buffer[-1]))
-        x, y, w, h = cv2.boundingRect(self._buffer[-1].view(np.uint8))
+        box = cv2.boundingRect(self._buffer[-1].view(np.uint8))
+        self._cuts.append(frame_cut(self._buffer[-1], box))
+        x, y, w, h = box
         self._boxes.append((x, y, x + w, y + h) if w else None)
         starts = self._starts(index, len(self._buffer))
         frames, cuts = (list(self._buffer), np.array(self._cuts)) if starts else ([], None)
