@@ -38,11 +38,28 @@ def test_exact_search_equals_brute_force(seed, make, k, n_head):
     dist, ids = index.search(queries, k=k)
     want_d, want_i = exact_oracle(points, queries, k)
     assert dist.dtype == np.float32 and ids.dtype == np.int64 and ids.shape == (40, k)
+    assert_same_neighbours(dist, ids, want_d, want_i)
+
+
+def assert_same_neighbours(dist, ids, want_d, want_i):
     np.testing.assert_allclose(dist, want_d, rtol=1e-5, atol=1e-6)
     # Ids must agree except where two neighbours are tied within rounding.
     gaps = np.diff(np.concatenate([want_d, want_d[:, -1:] + 1], axis=1), axis=1)
     untied = gaps > 1e-5
     assert (ids[untied] == want_i[untied]).all()
+
+
+def test_exact_search_of_more_queries_than_one_batch_equals_brute_force(rng):
+    # Queries are worked a batch at a time and their block bounds a few at a time: the
+    # answer of every query, across those seams, is brute force's.
+    from eigenmotion.core.method import block_search
+
+    points = pca_like(rng, 3000, 10)
+    n_queries = block_search._QUERY_BATCH + block_search._BOUND_ROWS + 3
+    queries = pca_like(rng, n_queries, 10) * 2.0
+    for k in (1, 7):
+        dist, ids = BTreeIndex(leaf_size=128).fit(points).search(queries, k=k)
+        assert_same_neighbours(dist, ids, *exact_oracle(points, queries, k))
 
 
 def test_brute_force_helper_matches_oracle(rng):

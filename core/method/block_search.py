@@ -15,14 +15,21 @@ distance to every point there passes the k-th distance it has found:
   (the reverse triangle inequality) — no product at all;
 - the points' own bounds: their distance over the leading ``n_head`` coordinates only
   (eigen-coordinates come in order of variance: 48 of 144 hold three quarters of it), a
-  product a third the size of the full one.
+  product a third the size of the full one. It is not thrown away: a query that must
+  see the block adds the product over the remaining coordinates to it.
 
 ``exact``: each query first takes its ``seed_blocks`` best-bound blocks, which gives
 it a k-th distance; then every block is scanned unless a bound rules it out. No point
 of a skipped block can be nearer than the k-th found, so the answer is brute force's.
-``approximate``: each query scans only its ``budget`` best-bound blocks. Shortlists
-are ranked by the fast ‖p‖² − 2p·q + ‖q‖² expansion and re-ranked in float64, as
-:func:`~.index.brute_force_search` does.
+``approximate``: each query sees only its ``budget`` best-bound blocks, with the same
+bounds inside them. Shortlists are ranked by the fast ‖p‖² − 2p·q + ‖q‖² expansion and
+re-ranked in float64, as :func:`~.index.brute_force_search` does.
+
+Where the time goes (a million entries, real queries): the two products are most of
+it, so the rest is kept out of their way — the −2 folded into the queries once, queries
+worked a thousand at a time (a Python step per block and batch, not per 256 queries),
+block bounds a few queries at a time in place, and a shortlist merge that gathers only
+the values that enter a shortlist (few, after the first blocks).
 """
 
 import numpy as np
@@ -30,7 +37,8 @@ import numpy as np
 __all__ = ["BlockSearch", "SHORTLIST", "rerank"]
 
 SHORTLIST = 16      # extra candidates kept for the float64 re-rank
-_QUERY_BATCH = 256  # queries worked together (their bounds: batch × blocks floats)
+_BOUND_ROWS = 16     # queries whose block bounds are worked at once
+_QUERY_BATCH = 1024  # queries worked together (their bounds: batch × blocks floats)
 
 
 class BlockSearch:
@@ -57,26 +65,33 @@ class BlockSearch:
         self.sq_norms = np.einsum("ij,ij->i", coords, coords, dtype=np.float64).astype(np.float32)
         self.head_sq = np.einsum("ij,ij->i", head, head, dtype=np.float64).astype(np.float32)
         tail_norms = np.sqrt(np.einsum("ij,ij->i", tail, tail, dtype=np.float64))
-        self.box_lo = np.minimum.reduceat(head, self.starts, axis=0)
-        self.box_hi = np.maximum.reduceat(head, self.starts, axis=0)
+        box_lo = np.minimum.reduceat(head, self.starts, axis=0)
+        box_hi = np.maximum.reduceat(head, self.starts, axis=0)
+        self.box_mid, self.box_half = (box_lo + box_hi) / 2, (box_hi - box_lo) / 2
         self.tail_lo = np.minimum.reduceat(tail_norms, self.starts)
         self.tail_hi = np.maximum.reduceat(tail_norms, self.starts)
 
     @property
     def nbytes(self):
         """Memory this search adds to the points (norms and block bounds)."""
-        return sum(a.nbytes for a in (self.sq_norms, self.head_sq, self.box_lo, self.box_hi,
+        return sum(a.nbytes for a in (self.sq_norms, self.head_sq, self.box_mid, self.box_half,
                                       self.tail_lo, self.tail_hi, self.starts, self.ends))
 
     def bounds(self, queries):
         """Squared lower bounds (nq, n_blocks) float32 from each query to each block."""
         h = self.n_head
-        q_head = queries[:, None, :h]
-        gap = np.maximum(self.box_lo[None] - q_head, 0) + np.maximum(q_head - self.box_hi[None], 0)
-        bound = np.einsum("qbj,qbj->qb", gap, gap)
         q_tail = np.sqrt(np.einsum("ij,ij->i", queries[:, h:], queries[:, h:]))[:, None]
         tail_gap = np.maximum(self.tail_lo[None] - q_tail, 0) + np.maximum(q_tail - self.tail_hi[None], 0)
-        return (bound + tail_gap * tail_gap).astype(np.float32)
+        out = (tail_gap * tail_gap).astype(np.float32)
+        for s in range(0, queries.shape[0], _BOUND_ROWS):
+            # The gap to a box is |q - mid| - half where positive; worked in place, a few
+            # queries at a time, so the (queries, blocks, n_head) temporary stays small.
+            gap = queries[s:s + _BOUND_ROWS, None, :h] - self.box_mid[None]
+            np.abs(gap, out=gap)
+            gap -= self.box_half[None]
+            np.maximum(gap, 0, out=gap)
+            out[s:s + _BOUND_ROWS] += np.einsum("qbj,qbj->qb", gap, gap)
+        return out
 
     def search(self, queries, k, budget=None, seed_blocks=2):
         """Squared distances (nq, k) float64 and rows (nq, k) int64 of each query's k nearest.
@@ -101,11 +116,12 @@ class BlockSearch:
                           np.arange(n_blocks)[None, :], axis=1)
         block_order = np.argsort(bounds.min(axis=0), kind="stable")
         best = _Shortlist(queries, min(k + SHORTLIST, self.coords.shape[0]), k)
-        first = min(seed_blocks if budget is None else budget, n_blocks)
+        last = n_blocks if budget is None else min(budget, n_blocks)
+        first = min(seed_blocks, last)
         self._scan(queries, best, rank < first, block_order)
-        if budget is None:
-            # Every other block whose bound is under the k-th distance found (it only shrinks).
-            self._scan(queries, best, rank >= first, block_order, bounds)
+        # Every other block of the query's allowance whose bound is under the k-th
+        # distance found (it only shrinks): the points it skips could not enter the answer.
+        self._scan(queries, best, (rank >= first) & (rank < last), block_order, bounds)
         return best.exact(self.coords, k)
 
     def _scan(self, queries, best, allowed, block_order, bounds=None):
@@ -113,6 +129,7 @@ class BlockSearch:
         distance so far is not under the block's bound nor under every point's own bound."""
         h = self.n_head
         q_head_sq = np.einsum("ij,ij->i", queries[:, :h], queries[:, :h])
+        minus2q = -2.0 * queries     # the products come out as the expansion's cross term
         for b in block_order:
             mask = allowed[:, b]
             if bounds is not None:
@@ -121,23 +138,31 @@ class BlockSearch:
             if who.size == 0:
                 continue
             lo, hi = self.starts[b], self.ends[b]
-            if bounds is not None:
-                who = who[self._points_may_beat(queries, who, lo, hi, q_head_sq, best)]
+            if bounds is None:
+                approx = minus2q[who] @ self.coords[lo:hi].T
+                approx += self.sq_norms[None, lo:hi]
+            else:
+                who, approx = self._points_may_beat(minus2q, who, lo, hi, q_head_sq, best)
                 if who.size == 0:
                     continue
-            approx = self.sq_norms[None, lo:hi] - 2.0 * (queries[who] @ self.coords[lo:hi].T)
             best.merge(who, approx, lo)
 
-    def _points_may_beat(self, queries, who, lo, hi, q_head_sq, best):
-        """Which of the queries ``who`` have a point of rows lo:hi whose own bound — its
-        distance over the leading n_head coordinates, a third of the work of the full
-        distance — is under their k-th distance."""
+    def _points_may_beat(self, minus2q, who, lo, hi, q_head_sq, best):
+        """(queries, expansions): of the queries ``who`` those with a point of rows lo:hi
+        whose own bound — its distance over the leading n_head coordinates, a third of
+        the work of the full distance — is under their k-th distance, and their
+        expansions ‖p‖² − 2p·q over the rows: that partial product plus the rest."""
         h = self.n_head
-        head = queries[who, :h] @ self.coords[lo:hi, :h].T
-        head *= -2.0
+        head = minus2q[who, :h] @ self.coords[lo:hi, :h].T
         head += self.head_sq[None, lo:hi]
         bound = head.min(axis=1) + q_head_sq[who]
-        return bound * (1 - 1e-4) - 1e-4 * self.head_sq[lo:hi].max() <= best.kth[who]
+        may = bound * (1 - 1e-4) - 1e-4 * self.head_sq[lo:hi].max() <= best.kth[who]
+        if not may.any():
+            return who[:0], head[:0]
+        who, approx = who[may], head[may]
+        approx += minus2q[who, h:] @ self.coords[lo:hi, h:].T
+        approx += self.sq_norms[None, lo:hi] - self.head_sq[None, lo:hi]
+        return who, approx
 
 
 class _Shortlist:
@@ -152,20 +177,28 @@ class _Shortlist:
         self.kth = np.full(queries.shape[0], np.inf)   # k-th squared distance, with slack
 
     def merge(self, who, approx, offset):
-        # Most rows of a late block improve no shortlist: leave those out of the partition.
-        better = approx.min(axis=1) < self.partial[who].max(axis=1)
-        if not better.all():
-            who, approx = who[better], approx[better]
-            if who.size == 0:
-                return
-        cand_d = np.concatenate([self.partial[who], approx], axis=1)
-        cand_r = np.concatenate([self.rows[who], np.broadcast_to(
-            np.arange(offset, offset + approx.shape[1]), approx.shape)], axis=1)
-        if cand_d.shape[1] > self.size:
-            keep = np.argpartition(cand_d, self.size - 1, axis=1)[:, :self.size]
-            cand_d, cand_r = np.take_along_axis(cand_d, keep, 1), np.take_along_axis(cand_r, keep, 1)
+        """Merge the expansions ``approx`` (len(who), m) of rows offset.. into the
+        shortlists of the queries ``who``. Only values under a shortlist's worst can
+        enter it — few in most blocks — so only those are gathered and partitioned."""
+        worst = self.partial[who].max(axis=1)
+        some = approx.min(axis=1) < worst
+        if not some.any():
+            return
+        who, approx = who[some], approx[some]
+        enter = approx < worst[some, None]
+        counts = np.count_nonzero(enter, axis=1)
+        width = int(counts.max())
+        r, c = np.nonzero(enter)
+        place = np.arange(r.size) - np.repeat(np.cumsum(counts) - counts, counts)
+        new_d = np.full((who.size, width), np.inf, dtype=np.float32)
+        new_r = np.full((who.size, width), -1, dtype=np.int64)
+        new_d[r, place], new_r[r, place] = approx[r, c], c + offset
+        cand_d = np.concatenate([self.partial[who], new_d], axis=1)
+        cand_r = np.concatenate([self.rows[who], new_r], axis=1)
+        keep = np.argpartition(cand_d, self.size - 1, axis=1)[:, :self.size]
+        cand_d, cand_r = np.take_along_axis(cand_d, keep, 1), np.take_along_axis(cand_r, keep, 1)
         self.partial[who], self.rows[who] = cand_d, cand_r
-        if cand_d.shape[1] >= self.k:
+        if self.size >= self.k:   # else there are fewer points than k: nothing is ruled out
             # The expansion is float32: its rounding (relative to the norms) is allowed for.
             kth = np.partition(cand_d, self.k - 1, axis=1)[:, self.k - 1] + self.q_norms[who]
             self.kth[who] = kth + 1e-4 * (np.abs(kth) + self.q_norms[who]) + 1e-6
