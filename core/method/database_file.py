@@ -271,8 +271,12 @@ def stored_entries(conn, path):
     rows = conn.execute(f"SELECT {', '.join(ENTRY_COLUMNS)} FROM entries ORDER BY id").fetchall()
     if not rows:
         raise damaged(path, "no entries")
-    ids = [r[0] for r in conn.execute("SELECT id FROM entries ORDER BY id")]
-    if ids != list(range(len(ids))):
+    try:   # a million ids compared as numbers, not as a million-element list
+        ids = np.fromiter((r[0] for r in conn.execute("SELECT id FROM entries ORDER BY id")),
+                          dtype=np.int64, count=len(rows))
+    except (TypeError, ValueError, OverflowError):
+        ids = None
+    if ids is None or not np.array_equal(ids, np.arange(len(rows))):
         raise damaged(path, "entry ids are not 0 to n-1")
     try:
         return entries_of_rows(rows)

@@ -96,7 +96,9 @@ def read_points(conn, table, n_dims):
     if len(blob) != len(rows) * n_dims * 4:
         raise DatabaseError(f"table {table!r} holds coordinates of the wrong length "
                             f"(expected {n_dims} float32 per point)")
-    order = np.lexsort((ids, keys))
+    # A database's ids are its entry rows, already in order: a stable sort of the keys.
+    in_order = ids.size < 2 or bool((ids[1:] > ids[:-1]).all())
+    order = np.argsort(keys, kind="stable") if in_order else np.lexsort((ids, keys))
     coords = np.frombuffer(blob, dtype=np.float32).reshape(len(rows), n_dims)[order]
     return ids[order], keys[order], coords
 
