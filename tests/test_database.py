@@ -6,6 +6,7 @@ import pytest
 
 from eigenmotion.core import DatabaseError, Entry, InputError, MotionDatabase, build_database
 from eigenmotion.core.method.database import SCHEMA_VERSION
+from eigenmotion.core.method.entry import ENTRY_COLUMNS
 
 
 @pytest.fixture(scope="module")
@@ -80,13 +81,58 @@ def test_file_layout_is_plain_sqlite_without_pickle(saved):
     assert {"meta", "arrays", "entries", "points"} <= tables
     version = conn.execute("SELECT value FROM meta WHERE name='schema_version'").fetchone()[0]
     assert version == str(SCHEMA_VERSION)
-    row = conn.execute("SELECT motion, action, frame_start, frame_end, fps, azimuth_deg, "
-                       "elevation_deg FROM entries WHERE id = 1").fetchone()
-    assert row == ("walk", "walk_action", 1, 20, 24.0, 0.0, 30.0)
+    # Entries a column a row: text as labels and int32 codes, numbers as arrays.
+    columns = {name: (dtype, labels, data) for name, dtype, labels, data in
+               conn.execute("SELECT name, dtype, labels, data FROM entries")}
+    assert set(columns) == set(ENTRY_COLUMNS)
+    dtype, labels, data = columns["motion"]
+    assert dtype == "<i4" and json.loads(labels)[np.frombuffer(data, "<i4")[1]] == "walk"
+    row = [np.frombuffer(columns[name][2], columns[name][0])[1]
+           for name in ("frame_start", "frame_end", "fps", "azimuth_deg", "elevation_deg")]
+    assert row == [1, 20, 24.0, 0.0, 30.0]
+    # Points a leaf a row, in key order, under an index on the leaves' key spans.
+    leaves = conn.execute("SELECT first_key, last_key, keys FROM points ORDER BY block").fetchall()
+    keys = np.concatenate([np.frombuffer(k, "<i8") for _, _, k in leaves])
+    assert keys.size == 112 and (np.diff(keys) >= 0).all()
+    assert all(first == np.frombuffer(k, "<i8")[0] and last == np.frombuffer(k, "<i8")[-1]
+               for first, last, k in leaves)
     blobs = b"".join(r[0] for r in conn.execute("SELECT data FROM arrays"))
     assert b"numpy" not in blobs and b"\x80\x04" not in blobs[:2]
     indexes = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='index'")}
     assert "points_key" in indexes
+
+
+def as_schema_2(path, db):
+    """Rewrite a saved file as schema 2 wrote it: a row an entry and a point."""
+    conn = sqlite3.connect(path)
+    conn.executescript("DROP TABLE entries; DROP TABLE points;")
+    conn.execute(f"CREATE TABLE entries (id INTEGER PRIMARY KEY, {', '.join(ENTRY_COLUMNS)})")
+    conn.executemany(f"INSERT INTO entries VALUES ({', '.join('?' * (1 + len(ENTRY_COLUMNS)))})",
+                     [(i, *e) for i, e in enumerate(db.entries)])
+    conn.execute("CREATE TABLE points (id INTEGER PRIMARY KEY, key INTEGER, coords BLOB)")
+    coords = db.coordinates()
+    conn.executemany("INSERT INTO points VALUES (?, ?, ?)", [
+        (i, int(k), c.tobytes()) for i, (k, c) in
+        enumerate(zip(db.index.quantiser_.keys(coords), coords))])
+    conn.execute("CREATE INDEX points_key ON points(key)")
+    conn.execute("UPDATE meta SET value = '2' WHERE name = 'schema_version'")
+    conn.commit()
+    conn.close()
+
+
+def test_a_file_of_schema_2_loads_and_answers_the_same(db, saved, tmp_path, synthetic_db_inputs):
+    _, X, entries = synthetic_db_inputs
+    old = tmp_path / "schema2.sqlite"
+    old.write_bytes(saved.read_bytes())
+    as_schema_2(old, db)
+    with MotionDatabase.load(old) as back, MotionDatabase.load(saved) as new:
+        assert back.entries == new.entries == tuple(entries)
+        np.testing.assert_array_equal(back.index.ids_, new.index.ids_)
+        np.testing.assert_array_equal(back.index.coords_, new.index.coords_)
+        q = back.project(X[:20])
+        for mode in ("exact", "cell"):
+            for a, b in zip(back.index.search(q, k=3, mode=mode), new.index.search(q, k=3, mode=mode)):
+                np.testing.assert_array_equal(a, b)
 
 
 def test_opened_read_only(saved):
@@ -143,12 +189,12 @@ def test_bad_files_give_one_clear_error(saved, tmp_path):
     newer = tmp_path / "newer.sqlite"
     newer.write_bytes(data)
     write_other(newer, "UPDATE meta SET value = '99' WHERE name = 'schema_version'")
-    cases["newer.sqlite"] = "schema version 99, but this Eigenmotion reads version 2; rebuild"
+    cases["newer.sqlite"] = "schema version 99, but this Eigenmotion reads version 2 or 3; rebuild"
 
     older = tmp_path / "older.sqlite"  # schema 1 kept no templates: cannot be refit, rebuild
     older.write_bytes(data)
     write_other(older, "UPDATE meta SET value = '1' WHERE name = 'schema_version'")
-    cases["older.sqlite"] = "schema version 1, but this Eigenmotion reads version 2; rebuild"
+    cases["older.sqlite"] = "schema version 1, but this Eigenmotion reads version 2 or 3; rebuild"
 
     bad_thresholds = tmp_path / "thresholds.sqlite"
     bad_thresholds.write_bytes(data)

@@ -3,7 +3,6 @@
 import os
 import pathlib
 import shutil
-import sqlite3
 import time
 
 import numpy as np
@@ -324,11 +323,10 @@ def test_build_out_never_replaces_what_it_should_not(blend, saved_synthetic_db, 
         return capsys.readouterr().err.strip().removeprefix("eigenmotion: error: ")
 
     taught = tmp_path / "taught.sqlite"
-    shutil.copy(saved_synthetic_db, taught)
-    conn = sqlite3.connect(taught)
-    with conn:
-        conn.execute("UPDATE entries SET origin = 'footage', take = id % 2 WHERE id < 6")
-    conn.close()
+    with MotionDatabase.load(saved_synthetic_db) as db:   # six entries of two footage takes
+        db.entries = tuple(e._replace(origin="footage", take=i % 2) if i < 6 else e
+                           for i, e in enumerate(db.entries))
+        db.save(taught)
     assert refused(taught) == (
         f"{taught} holds 2 footage takes: a build replaces the whole database and would lose "
         f"them; give --force (the panel: Replace Footage Takes) to replace it, or build to "

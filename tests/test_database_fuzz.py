@@ -8,6 +8,7 @@ bytes as they were.
 """
 
 import hashlib
+import json
 import shutil
 import sqlite3
 
@@ -31,12 +32,62 @@ def _set_blob(name, change):
     return tamper
 
 
+def _leaf_of_point_0(conn):
+    """(block, ids, keys, coords) of the leaf that holds point 0, arrays writable."""
+    for block, ids, keys, coords in conn.execute("SELECT block, ids, keys, coords FROM points"):
+        ids = np.frombuffer(ids, "<i8")
+        if (ids == 0).any():
+            return block, ids.copy(), np.frombuffer(keys, "<i8").copy(), \
+                np.frombuffer(coords, "<f4").reshape(ids.size, -1).copy()
+    raise AssertionError("no leaf holds point 0")
+
+
 def _point(change):
     def tamper(conn):
-        coords = np.frombuffer(conn.execute("SELECT coords FROM points WHERE id = 0")
-                               .fetchone()[0], dtype=np.float32).copy()
-        conn.execute("UPDATE points SET coords = ? WHERE id = 0", (change(coords).tobytes(),))
+        block, ids, keys, coords = _leaf_of_point_0(conn)
+        row = int(np.flatnonzero(ids == 0)[0])
+        coords[row] = change(coords[row])
+        conn.execute("UPDATE points SET coords = ? WHERE block = ?", (coords.tobytes(), block))
     return tamper
+
+
+def _point_id(conn):
+    block, ids, _, _ = _leaf_of_point_0(conn)
+    ids[ids == 0] = 99999
+    conn.execute("UPDATE points SET ids = ? WHERE block = ?", (ids.tobytes(), block))
+
+
+def _every_key_up(conn):   # still in key order, but not the keys of the coordinates
+    for block, keys in conn.execute("SELECT block, keys FROM points").fetchall():
+        keys = np.frombuffer(keys, "<i8") + 1
+        conn.execute("UPDATE points SET keys = ?, first_key = ?, last_key = ? WHERE block = ?",
+                     (keys.tobytes(), int(keys[0]), int(keys[-1]), block))
+
+
+def _column(name, change):
+    def tamper(conn):
+        dtype, data = conn.execute("SELECT dtype, data FROM entries WHERE name = ?",
+                                   (name,)).fetchone()
+        values = change(np.frombuffer(data, dtype).copy())
+        conn.execute("UPDATE entries SET data = ? WHERE name = ?", (values.tobytes(), name))
+    return tamper
+
+
+def _label_of_entry_0(name, label):
+    def tamper(conn):
+        labels, data = conn.execute("SELECT labels, data FROM entries WHERE name = ?",
+                                    (name,)).fetchone()
+        labels = json.loads(labels)
+        labels[np.frombuffer(data, "<i4")[0]] = label
+        conn.execute("UPDATE entries SET labels = ? WHERE name = ?", (json.dumps(labels), name))
+    return tamper
+
+
+def _at(i, value):
+    def change(a):
+        a[i] = value
+        return a
+    return change
 
 
 def _meta(name, value):
@@ -48,8 +99,6 @@ def _sql(statement):
 
 
 def _meta_json(name, key, value):
-    import json
-
     def tamper(conn):
         doc = json.loads(conn.execute("SELECT value FROM meta WHERE name = ?", (name,))
                          .fetchone()[0])
@@ -77,7 +126,7 @@ CASES = {
     "schema string": (_meta("schema_version", '"2"'),
                       "damaged motion database (its schema version is '2', not a whole number)"),
     "schema newer": (_meta("schema_version", "99"), "schema version 99, but this Eigenmotion "
-                                                    "reads version 2; rebuild the database"),
+                                                    "reads version 2 or 3; rebuild the database"),
     "meta not json": (_meta("template", "{oops"), "meta 'template' is not JSON text"),
     "template type": (_meta_json("template", "size", "big"), "template parameters:"),
     "template field": (_meta_json("template", "nonsense", 1),
@@ -110,30 +159,34 @@ CASES = {
     "width zero": (_set_blob("quantiser_width", lambda a: a * 0),
                    "expected 1 to"),
     "mean missing": (_sql("DELETE FROM arrays WHERE name = 'mean'"), "array(s) mean missing"),
-    "fps text": (_sql("UPDATE entries SET fps = 'abc' WHERE id = 2"),
-                 "entry 2: entry fps must be a finite number, got 'abc'"),
-    "frame text": (_sql("UPDATE entries SET frame_start = 'x' WHERE id = 2"),
-                   "entry 2: entry frame_start must be a whole number, got 'x'"),
-    "take text": (_sql("UPDATE entries SET take = 'abc' WHERE id = 0"),
-                  "entry 0: entry take must be a whole number, got 'abc'"),
-    "motion empty": (_sql("UPDATE entries SET motion = '' WHERE id = 1"),
-                     "entry 1: entry motion must be a non-empty string"),
-    "origin": (_sql("UPDATE entries SET origin = 'alien' WHERE id = 1"),
-               "entry 1: entry origin must be one of"),
-    "motion control": (_sql("UPDATE entries SET motion = 'walk' || char(10) || 'take 9' "
-                            "WHERE id = 1"), "entry 1: entry motion 'walk\\ntake 9' holds "
-                                             "control characters"),
-    "azimuth text": (_sql("UPDATE entries SET azimuth_deg = 'north' WHERE id = 4"),
-                     "entry 4: entry azimuth_deg must be a finite number, got 'north'"),
-    "entry missing": (_sql("DELETE FROM entries WHERE id = 3"), "entry ids are not 0 to n-1"),
+    "fps nan": (_column("fps", _at(2, np.nan)), "entry 2: entry fps must be a finite number, got nan"),
+    "fps zero": (_column("fps", _at(2, 0.0)), "entry 2: entry fps must be positive, got 0.0"),
+    "frames reversed": (_column("frame_end", _at(3, 0)),
+                        "entry 3: entry frame range 1-0 is reversed"),
+    "azimuth inf": (_column("azimuth_deg", _at(4, np.inf)),
+                    "entry 4: entry azimuth_deg must be a finite number, got inf"),
+    "column dtype": (_sql("UPDATE entries SET dtype = '<f8' WHERE name = 'take'"),
+                     "entry column 'take' is not an array of <i8"),
+    "column cut": (_sql("UPDATE entries SET data = substr(data, 1, 16) WHERE name = 'fps'"),
+                   "entry column 'fps' holds 2 values, column 'motion' 112"),
+    "column gone": (_sql("DELETE FROM entries WHERE name = 'take'"), "entry column(s) take missing"),
+    "motion empty": (_label_of_entry_0("motion", ""), "entry 0: entry motion must be a non-empty string"),
+    "origin": (_label_of_entry_0("origin", "alien"), "entry 0: entry origin must be one of"),
+    "motion control": (_label_of_entry_0("motion", "walk\ntake 9"),
+                       "entry 0: entry motion 'walk\\ntake 9' holds control characters"),
+    "labels not json": (_sql("UPDATE entries SET labels = '{oops' WHERE name = 'action'"),
+                        "entry column 'action' has labels that are not a list of text"),
+    "label past": (_column("motion", _at(5, 999)), "entry column 'motion' names a label past its"),
     "no entries": (_sql("DELETE FROM entries"), "damaged motion database (no entries)"),
     "point nan": (_point(_nan), "point coordinates hold NaN or infinite values"),
     "point huge": (_point(_huge), "point coordinates lie outside what their templates allow"),
-    "point id": (_sql("UPDATE points SET id = 99999 WHERE id = 0"),
-                 "point ids [99999] name no entry"),
-    "point key": (_sql("UPDATE points SET key = key + 1 WHERE id = 0"),
-                  "point keys do not match their coordinates"),
-    "point missing": (_sql("DELETE FROM points WHERE id = 1"), "indexed points for"),
+    "point id": (_point_id, "point ids [99999] name no entry"),
+    "point key": (_every_key_up, "point keys do not match their coordinates"),
+    "leaf span": (_sql("UPDATE points SET last_key = last_key + 1 WHERE block = 1"),
+                  "leaf 1 of table 'points' says it spans keys"),
+    "leaf cut": (_sql("UPDATE points SET coords = substr(coords, 1, 100) WHERE block = 1"),
+                 "leaf 1 of table 'points' holds"),
+    "point missing": (_sql("DELETE FROM points WHERE block = 1"), "indexed points for"),
     "templates cut": (_sql("UPDATE templates SET data = substr(data, 1, 18432)"),
                       "corrupt or truncated motion database (template block 1 holds 18432 "
                       "bytes, expected block 1 of 917504)"),

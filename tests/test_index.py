@@ -109,13 +109,25 @@ def test_far_queries_and_duplicate_points_are_exact(rng):
 
 def test_points_live_in_an_sqlite_btree(tmp_path, rng):
     points = pca_like(rng, 300, 6)
-    index = BTreeIndex(n_digits=4, n_sections=5, path=str(tmp_path / "idx.sqlite")).fit(points)
+    index = BTreeIndex(n_digits=4, n_sections=5, leaf_size=32,
+                       path=str(tmp_path / "idx.sqlite")).fit(points)
     conn = index.connection_
-    plan = " ".join(r[-1] for r in conn.execute("EXPLAIN QUERY PLAN SELECT id FROM points WHERE key = 7"))
+    # The patent's lookup finds the leaves that hold a key through the B-tree over their spans.
+    plan = " ".join(r[-1] for r in conn.execute(
+        "EXPLAIN QUERY PLAN SELECT ids FROM points WHERE first_key <= ?1 AND last_key >= ?1", (7,)))
     assert "USING" in plan and "INDEX points_key" in plan
-    keys = np.array([r[0] for r in conn.execute("SELECT key FROM points ORDER BY id")])
-    np.testing.assert_array_equal(keys, index.quantiser_.keys(points))
-    assert (np.diff(index.keys_) >= 0).all()
+    leaves = conn.execute("SELECT ids, keys FROM points ORDER BY block").fetchall()
+    assert len(leaves) == 10    # 300 points, 32 a leaf
+    ids = np.concatenate([np.frombuffer(i, "<i8") for i, _ in leaves])
+    keys = np.concatenate([np.frombuffer(k, "<i8") for _, k in leaves])
+    np.testing.assert_array_equal(keys, index.quantiser_.keys(points)[ids])
+    assert (np.diff(keys) >= 0).all() and np.array_equal(np.sort(ids), np.arange(300))
+    # Each point's own cell holds it, and only points of that key.
+    for q in points[:40]:
+        _, found = index.search(q, k=300, mode="cell")
+        found = found[0][found[0] >= 0]
+        want = np.flatnonzero(index.quantiser_.keys(points) == index.quantiser_.keys(q[None])[0])
+        np.testing.assert_array_equal(np.sort(found), want)
     with pytest.raises(InputError, match="already exists; choose a new path"):
         BTreeIndex(path=str(tmp_path / "idx.sqlite")).fit(points)
 

@@ -4,16 +4,19 @@ Layout (schema version :data:`SCHEMA_VERSION`)::
 
     meta(name TEXT PRIMARY KEY, value TEXT)          -- JSON values
     arrays(name TEXT PRIMARY KEY, dtype, shape, data BLOB)
-    entries(id INTEGER PRIMARY KEY, motion, action, frame_start, frame_end,
-            fps, azimuth_deg, elevation_deg, origin, source, take)
-    points(id INTEGER PRIMARY KEY, key INTEGER, coords BLOB)   -- + index on key
+    entries(name TEXT PRIMARY KEY, dtype, labels, data BLOB)  -- a row a column
+    points(block INTEGER PRIMARY KEY, first_key, last_key, ids, keys, coords)
+                                                     -- a row a leaf; + index on keys
 
 ``arrays`` holds the eigenspace (mean, basis, variances; float32), the
 quantiser (section origins and widths; float64) and every entry's template
 (float16, ``n_features`` × 2 bytes an entry: 18 KB with the default 48 × 192
 template, 5.8 MB for the default library), kept so that entries can be added
-(footage) or removed and the eigenspace refit over all of them. ``points``
-shares its ids with ``entries`` and is the B-tree of :mod:`.index`. There is no pickle: every
+(footage) or removed and the eigenspace refit over all of them. ``entries``
+holds a column a row (:mod:`.entry_columns`; entry ids are rows of its columns) and
+``points`` the B-tree of :mod:`.index`, a leaf of points in key order a row
+(:mod:`.point_leaves`), so that a million entries open in seconds. Files of schema 2,
+a row an entry and a point, are read too. There is no pickle: every
 value is JSON text, an integer, a float or a raw little-endian array.
 
 Saving writes a temporary file beside the target and renames it over the
@@ -49,8 +52,10 @@ from .database_file import (
     stored_templates,
 )
 from .eigenspace import Eigenspace
-from .entry import ENTRY_COLUMNS, Entry
-from .index import BTreeIndex, write_points
+from .entry import Entry
+from .entry_columns import write_entry_columns
+from .index import BTreeIndex
+from .point_leaves import write_points
 from .stored_rows import STORED_BLOCK_ROWS, StoredRows, write_row_blocks
 from .template import MotionTemplate
 from .template_rows import TemplateRows
@@ -231,17 +236,10 @@ class MotionDatabase:
             for name, a in arrays.items()])
         if self.templates is not None:
             write_row_blocks(conn, "templates", self.templates, "<f2")
-        conn.execute("CREATE TABLE entries (id INTEGER PRIMARY KEY, motion TEXT NOT NULL, "
-                     "action TEXT NOT NULL, frame_start INTEGER NOT NULL, "
-                     "frame_end INTEGER NOT NULL, fps REAL NOT NULL, "
-                     "azimuth_deg REAL NOT NULL, elevation_deg REAL NOT NULL, "
-                     "origin TEXT NOT NULL, source TEXT NOT NULL, take INTEGER NOT NULL)")
-        conn.executemany(
-            f"INSERT INTO entries (id, {', '.join(ENTRY_COLUMNS)}) "
-            f"VALUES ({', '.join('?' * (len(ENTRY_COLUMNS) + 1))})",
-            [(i, *(getattr(e, c) for c in ENTRY_COLUMNS)) for i, e in enumerate(self.entries)])
+        write_entry_columns(conn, self.entries)
         coords = self.coordinates()
-        write_points(conn, "points", np.arange(len(self.entries)), q.keys(coords), coords)
+        write_points(conn, "points", np.arange(len(self.entries)), q.keys(coords), coords,
+                     self.index.leaf_size)
 
     @classmethod
     def load(cls, path):
@@ -287,10 +285,14 @@ class MotionDatabase:
             raise damaged(path, f"array(s) {', '.join(absent)} missing")
         template = stored_template(meta, path)
         eigenspace, quantiser = stored_eigenspace(meta, arrays, template, path)
-        entries = stored_entries(conn, path)
+        version = meta["schema_version"]
+        entries = stored_entries(conn, path, version)
         index = BTreeIndex(n_digits=quantiser.n_digits_, n_sections=quantiser.n_sections_,
                            leaf_size=meta_field(meta, "index.leaf_size", path, int, 1))
-        index.load(conn, "points", quantiser, eigenspace.n_components_)
+        try:
+            index.load(conn, "points", quantiser, eigenspace.n_components_, rows=version == 2)
+        except DatabaseError as exc:
+            raise damaged(path, exc) from None
         templates = stored_templates(conn, meta, tables, arrays.get("templates"), len(entries),
                                       template, path)
         check_points(index, len(entries), path, templates, eigenspace.mean_)

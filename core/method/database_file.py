@@ -18,18 +18,22 @@ import numpy as np
 from ..errors import DatabaseError, InputError
 from ..safe_write import FileKind
 from .eigenspace import Eigenspace
-from .entry import ENTRY_COLUMNS, entries_of_rows
+from .entry import ENTRY_COLUMNS, entries_of_columns, entries_of_rows
+from .entry_columns import footage_take_count, read_entry_columns
 from .quantiser import Quantiser
 from .stored_rows import StoredRows, check_row_blocks
 from .template import MotionTemplate
 from .template_rows import BLOCK_ROWS, TemplateRows
 
-__all__ = ["FORMAT_NAME", "SCHEMA_VERSION", "MOTION_DATABASE", "check_database_file",
+__all__ = ["FORMAT_NAME", "SCHEMA_VERSION", "READ_VERSIONS", "MOTION_DATABASE", "check_database_file",
            "footage_takes", "damaged", "read_meta", "meta_field", "read_arrays", "check_points",
            "stored_template", "stored_eigenspace", "stored_entries", "stored_templates",
            "collector_paused"]
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
+# Schema 2 kept an SQL row an entry and a point; schema 3 keeps a row an entry column
+# (:mod:`.entry_columns`) and a leaf of points (:mod:`.point_leaves`). Both are read.
+READ_VERSIONS = (2, 3)
 FORMAT_NAME = "eigenmotion-motion-database"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 
@@ -79,13 +83,16 @@ def footage_takes(path):
     try:
         conn = _read_only(path)
         try:
-            row = conn.execute("SELECT COUNT(DISTINCT take) FROM entries "
-                               "WHERE origin = 'footage'").fetchone()
+            version = conn.execute("SELECT value FROM meta WHERE name = 'schema_version'"
+                                   ).fetchone()
+            if version is not None and version[0] == "2":
+                return int(conn.execute("SELECT COUNT(DISTINCT take) FROM entries "
+                                        "WHERE origin = 'footage'").fetchone()[0])
+            return footage_take_count(conn)
         finally:
             conn.close()
-    except sqlite3.Error:
+    except (sqlite3.Error, DatabaseError, ValueError):
         return None
-    return int(row[0])
 
 
 # -- checked reading ------------------------------------------------------------------
@@ -117,9 +124,10 @@ def read_meta(conn, path):
     version = meta.get("schema_version")
     if isinstance(version, bool) or not isinstance(version, int):
         raise damaged(path, f"its schema version is {version!r}, not a whole number")
-    if version != SCHEMA_VERSION:
+    if version not in READ_VERSIONS:
         raise DatabaseError(f"{path}: schema version {version}, but this Eigenmotion reads "
-                            f"version {SCHEMA_VERSION}; rebuild the database")
+                            f"version {' or '.join(map(str, READ_VERSIONS))}; rebuild the "
+                            f"database")
     return meta
 
 
@@ -267,7 +275,23 @@ def stored_eigenspace(meta, arrays, template, path):
     return eigenspace, Quantiser.from_arrays(origin, width, n_sections)
 
 
-def stored_entries(conn, path):
+def stored_entries(conn, path, version=SCHEMA_VERSION):
+    """The file's entries, checked: a column a row (schema 3) or a row an entry (2)."""
+    if version == 2:
+        return _stored_entry_rows(conn, path)
+    try:
+        columns = read_entry_columns(conn)
+    except DatabaseError as exc:
+        raise damaged(path, exc) from None
+    if not len(columns["motion"]):
+        raise damaged(path, "no entries")
+    try:
+        return entries_of_columns(columns)
+    except InputError as exc:
+        raise damaged(path, exc) from None
+
+
+def _stored_entry_rows(conn, path):
     rows = conn.execute(f"SELECT {', '.join(ENTRY_COLUMNS)} FROM entries ORDER BY id").fetchall()
     if not rows:
         raise damaged(path, "no entries")

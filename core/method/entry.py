@@ -8,7 +8,8 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["ORIGINS", "ENTRY_COLUMNS", "Entry", "check_entry_text", "entries_of_rows"]
+__all__ = ["ORIGINS", "ENTRY_COLUMNS", "Entry", "check_entry_text", "entries_of_rows",
+           "entries_of_columns"]
 
 ORIGINS = ("avatar", "footage")
 ENTRY_COLUMNS = ("motion", "action", "frame_start", "frame_end", "fps",
@@ -101,24 +102,47 @@ _TEXT, _WHOLE, _NUMBER = ("motion", "action", "source"), ("frame_start", "frame_
 
 def entries_of_rows(rows):
     """Entries of stored rows (tuples in :data:`ENTRY_COLUMNS` order), checked as
-    :class:`Entry` checks one, a column at a time: a million-entry database's entries
-    then take about a second, not twenty. Rows that fail are checked one by one, so the
-    first bad row is named as ``Entry(*row)`` would name it.
+    :func:`entries_of_columns` checks them.
 
     Raises
     ------
     InputError
         ``"entry i: ..."`` for the first bad row.
     """
-    columns = dict(zip(ENTRY_COLUMNS, zip(*rows))) if rows else {}
-    if rows and not _columns_pass(columns):
-        for i, row in enumerate(rows):
+    if not rows:
+        return []
+    return entries_of_columns(dict(zip(ENTRY_COLUMNS, (list(c) for c in zip(*rows)))))
+
+
+def entries_of_columns(columns):
+    """Entries of stored columns ({name: values} for every name of :data:`ENTRY_COLUMNS`,
+    all of one length; whole numbers and numbers may be int64 / float64 arrays), checked
+    as :class:`Entry` checks one, a column at a time: a million-entry database's entries
+    then take about a second, not twenty. When a column fails, the rows are checked one
+    by one, so the first bad row is named as ``Entry(*row)`` would name it.
+
+    Raises
+    ------
+    InputError
+        ``"entry i: ..."`` for the first bad row.
+    """
+    values = [columns[name].tolist() if isinstance(columns[name], np.ndarray) else columns[name]
+              for name in ENTRY_COLUMNS]
+    if values[0] and not _columns_pass(columns):
+        for i, row in enumerate(zip(*values)):
             try:
                 Entry(*row)
             except InputError as exc:
                 raise InputError(f"entry {i}: {exc}") from None
     make = tuple.__new__      # every value already checked: skip the per-entry checks
-    return [make(Entry, row) for row in rows]
+    return [make(Entry, row) for row in zip(*values)]
+
+
+def _of_kind(values, kind, types):
+    """Whether a column holds only values of ``types`` (an array: of numpy ``kind``)."""
+    if isinstance(values, np.ndarray):
+        return values.dtype.kind in kind
+    return {type(v) for v in values} <= types
 
 
 def _columns_pass(columns):
@@ -128,13 +152,13 @@ def _columns_pass(columns):
             return False
     if not all(m.strip() for m in set(columns["motion"])):
         return False
-    for name in _WHOLE:
-        if {type(v) for v in columns[name]} != {int}:
-            return False
+    if not all(_of_kind(columns[name], "i", {int}) for name in _WHOLE):
+        return False
     for name in _NUMBER:
-        if not {type(v) for v in columns[name]} <= {int, float}:
+        if not _of_kind(columns[name], "if", {int, float}):
             return False
         if not np.isfinite(np.asarray(columns[name], dtype=np.float64)).all():
             return False
-    return (min(columns["fps"]) > 0 and set(columns["origin"]) <= set(ORIGINS)
+    return (np.min(np.asarray(columns["fps"], dtype=np.float64)) > 0
+            and set(columns["origin"]) <= set(ORIGINS)
             and bool((np.asarray(columns["frame_end"]) >= np.asarray(columns["frame_start"])).all()))

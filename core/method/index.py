@@ -1,10 +1,11 @@
 """B-tree index of eigen-coordinates with exact nearest-neighbour search (eq. 10).
 
-Points are stored in an SQLite table whose ``key`` column — the quantised
-eigen-coordinates, see :class:`~.quantiser.Quantiser` — carries an SQLite
-index, i.e. a real on-disk B-tree. Because the key's most significant digit is
-the first eigen-coordinate, every group of cells that shares a digit prefix is
-one contiguous key range.
+Points are stored in key order — the key is the quantised eigen-coordinates, see
+:class:`~.quantiser.Quantiser` — as leaves of ``leaf_size`` points, one SQLite row a
+leaf, under an SQLite index on each leaf's key span, i.e. a real on-disk B-tree
+(:mod:`.point_leaves`). Because the key's most significant digit is the first
+eigen-coordinate, every group of cells that shares a digit prefix is one contiguous
+key range.
 
 Why the search goes beyond the patent's lookup: looking up only the query's
 own cell misses the true nearest point whenever it lies across a section
@@ -28,9 +29,10 @@ import sqlite3
 
 import numpy as np
 
-from ..errors import DatabaseError, InputError, NotFittedError
+from ..errors import InputError, NotFittedError
 from ..validation import as_float_matrix, check_positive_int
 from .block_search import SHORTLIST, BlockSearch, rerank
+from .point_leaves import cell_points, read_point_rows, read_points, write_points
 from .quantiser import Quantiser
 
 __all__ = ["BTreeIndex", "brute_force_search"]
@@ -74,33 +76,6 @@ def brute_force_search(points, queries, k=1, ids=None):
         dist_out[start:start + len(q), :kk] = np.sqrt(sq)
         ids_out[start:start + len(q), :kk] = labels[rows]
     return dist_out, ids_out
-
-
-def write_points(conn, table, ids, keys, coords):
-    """Store points in ``table(id, key, coords)`` with a B-tree index on ``key``."""
-    conn.execute(f"CREATE TABLE {table} (id INTEGER PRIMARY KEY, key INTEGER NOT NULL, "
-                 "coords BLOB NOT NULL)")
-    rows = ((int(i), int(key), c.tobytes()) for i, key, c in zip(ids, keys, coords))
-    conn.executemany(f"INSERT INTO {table} (id, key, coords) VALUES (?, ?, ?)", rows)
-    conn.execute(f"CREATE INDEX {table}_key ON {table}(key)")
-
-
-def read_points(conn, table, n_dims):
-    """Read ``table`` in key order: (ids int64 (n,), keys int64 (n,), coords float32 (n, d))."""
-    # Read in the table's own order (a sequential scan), then put in key order here: an
-    # ORDER BY key would visit the rows through the key index, one lookup each.
-    rows = conn.execute(f"SELECT id, key, coords FROM {table}").fetchall()
-    ids = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
-    keys = np.fromiter((r[1] for r in rows), dtype=np.int64, count=len(rows))
-    blob = b"".join(r[2] for r in rows)
-    if len(blob) != len(rows) * n_dims * 4:
-        raise DatabaseError(f"table {table!r} holds coordinates of the wrong length "
-                            f"(expected {n_dims} float32 per point)")
-    # A database's ids are its entry rows, already in order: a stable sort of the keys.
-    in_order = ids.size < 2 or bool((ids[1:] > ids[:-1]).all())
-    order = np.argsort(keys, kind="stable") if in_order else np.lexsort((ids, keys))
-    coords = np.frombuffer(blob, dtype=np.float32).reshape(len(rows), n_dims)[order]
-    return ids[order], keys[order], coords
 
 
 class BTreeIndex:
@@ -169,15 +144,17 @@ class BTreeIndex:
         quantiser = Quantiser(self.n_digits, self.n_sections, self.section_width).fit(Y)
         conn = sqlite3.connect(self.path)
         with conn:
-            write_points(conn, "points", ids, quantiser.keys(Y), Y)
+            write_points(conn, "points", ids, quantiser.keys(Y), Y, self.leaf_size)
         return self.load(conn, "points", quantiser, Y.shape[1])
 
-    def load(self, conn, table, quantiser, n_dims):
-        """Attach to points already stored in ``table`` of an open SQLite database."""
+    def load(self, conn, table, quantiser, n_dims, rows=False):
+        """Attach to points already stored in ``table`` of an open SQLite database: as
+        leaves (:mod:`.point_leaves`), or a row a point (``rows``: files of schema 2)."""
         self.quantiser_ = quantiser
         self.connection_ = conn
-        self.table_ = table
-        self.ids_, self.keys_, self.coords_ = read_points(conn, table, n_dims)
+        self.table_, self.point_rows_ = table, bool(rows)
+        self.ids_, self.keys_, self.coords_ = (read_point_rows if rows else read_points)(
+            conn, table, n_dims)
         self.n_features_in_ = int(n_dims)
         self.leaf_size_ = check_positive_int(self.leaf_size, "leaf_size")
         check_positive_int(self.n_head, "n_head")
@@ -241,12 +218,10 @@ class BTreeIndex:
 
     def _search_cell(self, q, k):
         key = int(self.quantiser_.keys(q[None, :])[0])
-        rows = self.connection_.execute(
-            f"SELECT id, coords FROM {self.table_} WHERE key = ?", (key,)).fetchall()
-        if not rows:
+        ids, pts = cell_points(self.connection_, self.table_, key, self.n_features_in_,
+                               self.point_rows_)
+        if not ids.size:
             return np.empty(0), np.empty(0, np.int64)
-        ids = np.array([r[0] for r in rows], dtype=np.int64)
-        pts = np.frombuffer(b"".join(r[1] for r in rows), np.float32).reshape(len(rows), -1)
         diff = (pts - q).astype(np.float64)
         dist = np.einsum("ij,ij->i", diff, diff)
         order = np.argsort(dist, kind="stable")[:k]
