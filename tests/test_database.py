@@ -238,3 +238,21 @@ def test_refits_keep_the_stored_thresholds(db, synthetic_db_inputs):
     for refit in (grown, shrunk):
         assert refit.threshold == 0.4 and refit.motion_thresholds == {"walk": 0.3, "wave": 0.5}
         assert refit.motion_thresholds is not db.motion_thresholds
+
+
+def test_entry_columns_read_from_the_file_equal_those_made_from_entries(db, saved):
+    # A question about every entry (capture's longest clip per motion, info's counts) is
+    # asked of columns: read with the file, or made from the entries held.
+    with MotionDatabase.load(saved) as back:
+        for name in ENTRY_COLUMNS:
+            got, want = back.entry_column(name), db.entry_column(name)
+            if isinstance(want, tuple):   # text: codes and labels
+                assert [got[1][i] for i in got[0]] == [want[1][i] for i in want[0]] \
+                    == [getattr(e, name) for e in db.entries]
+            else:
+                np.testing.assert_array_equal(got, want)
+                np.testing.assert_array_equal(want, [getattr(e, name) for e in db.entries])
+        assert back.motions == sorted({e.motion for e in db.entries})
+        back.entries = back.entries[:3]    # other entries: their own columns
+        assert back.entry_column("fps").shape == (3,)
+        assert back.motions == sorted({e.motion for e in back.entries})

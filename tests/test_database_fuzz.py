@@ -176,6 +176,8 @@ CASES = {
                        "entry 0: entry motion 'walk\\ntake 9' holds control characters"),
     "labels not json": (_sql("UPDATE entries SET labels = '{oops' WHERE name = 'action'"),
                         "entry column 'action' has labels that are not a list of text"),
+    "label twice": (_sql("UPDATE entries SET labels = '[\"a\", \"a\"]' WHERE name = 'origin'"),
+                    "entry column 'origin' has a label twice"),
     "label past": (_column("motion", _at(5, 999)), "entry column 'motion' names a label past its"),
     "no entries": (_sql("DELETE FROM entries"), "damaged motion database (no entries)"),
     "point nan": (_point(_nan), "point coordinates hold NaN or infinite values"),

@@ -60,10 +60,13 @@ class FrameCosts:
 
     def __init__(self, database, fps, max_stretch, onset_fraction):
         self.onset_fraction = float(onset_fraction)
-        longest = {}
-        for e in database.entries:
-            seconds = (e.frame_end - e.frame_start + 1) / e.fps
-            longest[e.motion] = max(longest.get(e.motion, 0.0), seconds)
+        codes, names = database.entry_column("motion")
+        seconds = (database.entry_column("frame_end") - database.entry_column("frame_start")
+                   + 1) / database.entry_column("fps")
+        most = np.zeros(len(names))
+        np.maximum.at(most, codes, seconds)      # each motion's longest entry
+        shown = np.bincount(codes, minlength=len(names)) > 0
+        longest = {names[i]: float(most[i]) for i in np.flatnonzero(shown)}
         motions = tuple(sorted(longest))
         self.labels = motions + (STILL, UNKNOWN)
         self._one_shot = np.array([not loops(m) for m in motions] + [False, False])

@@ -141,7 +141,7 @@ class WindowPlan:
         if not fps > 0:
             raise InputError(f"fps must be positive, got {fps}")
         fps = float(fps)
-        db_fps = float(np.median([e.fps for e in database.entries]))
+        db_fps = float(np.median(database.entry_column("fps")))
         params = database.template.get_params()
         params["step"] = max(1, int(round(params["step"] * fps / db_fps)))
         template = MotionTemplate(**params)

@@ -53,7 +53,7 @@ from .database_file import (
 )
 from .eigenspace import Eigenspace
 from .entry import Entry
-from .entry_columns import write_entry_columns
+from .entry_columns import columns_of_entries, write_entry_columns
 from .index import BTreeIndex
 from .point_leaves import write_points
 from .stored_rows import STORED_BLOCK_ROWS, StoredRows, write_row_blocks
@@ -97,6 +97,7 @@ class MotionDatabase:
         self.eigenspace = eigenspace
         self.index = index
         self.entries = tuple(entries)
+        self._columns = None   # (the entries they are of, {name: column}): entry_column
         self.threshold = None if threshold is None else float(threshold)
         self.motion_thresholds = _motion_thresholds(motion_thresholds)
         self.path = path
@@ -110,7 +111,21 @@ class MotionDatabase:
     @property
     def motions(self):
         """Sorted motion ids present in the database."""
-        return sorted({e.motion for e in self.entries})
+        codes, labels = self.entry_column("motion")
+        return sorted(labels[i] for i in np.flatnonzero(np.bincount(codes, minlength=len(labels))))
+
+    def entry_column(self, name):
+        """Every entry's field ``name`` (of :class:`Entry`) at once: an int64 / float64
+        array (n,), or for text a pair (int32 codes (n,), labels), as
+        :func:`~.entry_columns.columns_of_entries` makes it — what a question about all
+        entries asks, without a Python step an entry (a million in a large database).
+        Made once for the entries held (read from the file when it was opened)."""
+        if self._columns is None or self._columns[0] is not self.entries:
+            self._columns = (self.entries, {})
+        table = self._columns[1]
+        if name not in table:
+            table.update(columns_of_entries(self.entries, (name,)))
+        return table[name]
 
     def coordinates(self):
         """Eigen-coordinates of all entries in entry order, float32 (n, k)."""
@@ -286,7 +301,7 @@ class MotionDatabase:
         template = stored_template(meta, path)
         eigenspace, quantiser = stored_eigenspace(meta, arrays, template, path)
         version = meta["schema_version"]
-        entries = stored_entries(conn, path, version)
+        entries, columns = stored_entries(conn, path, version)
         index = BTreeIndex(n_digits=quantiser.n_digits_, n_sections=quantiser.n_sections_,
                            leaf_size=meta_field(meta, "index.leaf_size", path, int, 1))
         try:
@@ -303,8 +318,11 @@ class MotionDatabase:
         threshold = meta_field(meta, "threshold", path, float, optional=True)
         if threshold is not None and not threshold > 0:
             raise damaged(path, f"threshold is {threshold!r}, expected a positive distance")
-        return cls(template, eigenspace, index, entries, threshold=threshold,
-                   path=str(path), templates=templates, motion_thresholds=motion_thresholds)
+        db = cls(template, eigenspace, index, entries, threshold=threshold, path=str(path),
+                 templates=templates, motion_thresholds=motion_thresholds)
+        if columns is not None:
+            db._columns = (db.entries, columns)
+        return db
 
     def close(self):
         """Close the SQLite connection held for cell lookups."""

@@ -19,7 +19,7 @@ from ..errors import DatabaseError, InputError
 from ..safe_write import FileKind
 from .eigenspace import Eigenspace
 from .entry import ENTRY_COLUMNS, entries_of_columns, entries_of_rows
-from .entry_columns import footage_take_count, read_entry_columns
+from .entry_columns import TEXT_COLUMNS, footage_take_count, read_entry_columns, text_values
 from .quantiser import Quantiser
 from .stored_rows import StoredRows, check_row_blocks
 from .template import MotionTemplate
@@ -276,17 +276,20 @@ def stored_eigenspace(meta, arrays, template, path):
 
 
 def stored_entries(conn, path, version=SCHEMA_VERSION):
-    """The file's entries, checked: a column a row (schema 3) or a row an entry (2)."""
+    """(entries, columns) of the file, checked: a column a row (schema 3; ``columns`` as
+    :func:`~.entry_columns.read_entry_columns` gives them) or a row an entry (schema 2;
+    ``columns`` None)."""
     if version == 2:
-        return _stored_entry_rows(conn, path)
+        return _stored_entry_rows(conn, path), None
     try:
         columns = read_entry_columns(conn)
     except DatabaseError as exc:
         raise damaged(path, exc) from None
-    if not len(columns["motion"]):
+    if not len(columns["fps"]):
         raise damaged(path, "no entries")
     try:
-        return entries_of_columns(columns)
+        return entries_of_columns({name: text_values(columns[name]) if name in TEXT_COLUMNS
+                                   else columns[name] for name in ENTRY_COLUMNS}), columns
     except InputError as exc:
         raise damaged(path, exc) from None
 

@@ -19,35 +19,57 @@ import numpy as np
 from ..errors import DatabaseError
 from .entry import ENTRY_COLUMNS
 
-__all__ = ["write_entry_columns", "read_entry_columns", "footage_take_count"]
+__all__ = ["TEXT_COLUMNS", "columns_of_entries", "write_entry_columns", "read_entry_columns",
+           "footage_take_count", "text_values"]
 
 _TEXT_CODES = "<i4"
 _DTYPES = {"motion": _TEXT_CODES, "action": _TEXT_CODES, "frame_start": "<i8",
            "frame_end": "<i8", "fps": "<f8", "azimuth_deg": "<f8", "elevation_deg": "<f8",
            "origin": _TEXT_CODES, "source": _TEXT_CODES, "take": "<i8"}
-_TEXT = tuple(name for name, dtype in _DTYPES.items() if dtype == _TEXT_CODES)
+TEXT_COLUMNS = tuple(name for name, dtype in _DTYPES.items() if dtype == _TEXT_CODES)
+
+
+def columns_of_entries(entries, names=ENTRY_COLUMNS):
+    """{name: column} of ``entries`` (a sequence of :class:`~.entry.Entry`): an int64 /
+    float64 array (n,) for numbers, and for text (:data:`TEXT_COLUMNS`) a pair (codes
+    int32 (n,), labels: its distinct values, in order of first use)."""
+    out = {}
+    for name in names:
+        field = ENTRY_COLUMNS.index(name)
+        values = [e[field] for e in entries]
+        if name in TEXT_COLUMNS:
+            labels = list(dict.fromkeys(values))
+            code = {label: i for i, label in enumerate(labels)}
+            out[name] = (np.fromiter((code[v] for v in values), _TEXT_CODES, count=len(values)),
+                         labels)
+        else:
+            out[name] = np.asarray(values, np.dtype(_DTYPES[name]).type)
+    return out
+
+
+def text_values(column):
+    """The values (a list of str) of a text column's (codes, labels)."""
+    codes, labels = column
+    return np.array(labels, dtype=object)[codes].tolist() if labels else []
 
 
 def write_entry_columns(conn, entries):
     """Store ``entries`` (a sequence of :class:`~.entry.Entry`) in a new ``entries`` table."""
     conn.execute("CREATE TABLE entries (name TEXT PRIMARY KEY, dtype TEXT NOT NULL, "
                  "labels TEXT, data BLOB NOT NULL)")
-    columns = list(zip(*entries)) if len(entries) else [()] * len(ENTRY_COLUMNS)
     rows = []
-    for name, values in zip(ENTRY_COLUMNS, columns):
-        if name in _TEXT:
-            labels = list(dict.fromkeys(values))    # distinct, in order of first use
-            code = {label: i for i, label in enumerate(labels)}
-            data = np.fromiter((code[v] for v in values), _TEXT_CODES, count=len(values))
-            rows.append((name, _TEXT_CODES, json.dumps(labels), data.tobytes()))
+    for name, column in columns_of_entries(entries).items():
+        if name in TEXT_COLUMNS:
+            codes, labels = column
+            rows.append((name, _TEXT_CODES, json.dumps(labels), codes.astype("<i4").tobytes()))
         else:
-            rows.append((name, _DTYPES[name], None, np.asarray(values, _DTYPES[name]).tobytes()))
+            rows.append((name, _DTYPES[name], None, column.astype(_DTYPES[name]).tobytes()))
     conn.executemany("INSERT INTO entries VALUES (?, ?, ?, ?)", rows)
 
 
 def read_entry_columns(conn, names=ENTRY_COLUMNS):
-    """{name: values} of the stored columns ``names``: int64 / float64 arrays, and lists of
-    str for text. :class:`DatabaseError` (no file name: the caller adds it) for a missing
+    """{name: column} of the stored columns ``names``, as :func:`columns_of_entries` makes
+    them. :class:`DatabaseError` (no file name: the caller adds it) for a missing
     column, a wrong dtype or length, labels that are not a list of text, or an index
     past them; the values themselves are checked by
     :func:`~.entry.entries_of_columns`."""
@@ -77,20 +99,24 @@ def read_entry_columns(conn, names=ENTRY_COLUMNS):
 
 
 def _labelled(name, labels, codes):
-    """A text column's values: its labels, one a code."""
+    """A text column's (codes, labels), checked: labels a list of text, every code one
+    of them."""
     try:
         labels = json.loads(labels)
     except (TypeError, ValueError):
         labels = None
     if not isinstance(labels, list) or not all(isinstance(v, str) for v in labels):
         raise DatabaseError(f"entry column {name!r} has labels that are not a list of text")
+    if len(set(labels)) != len(labels):
+        raise DatabaseError(f"entry column {name!r} has a label twice")
     if codes.size and (codes.min() < 0 or codes.max() >= len(labels)):
         raise DatabaseError(f"entry column {name!r} names a label past its {len(labels)}")
-    return np.array(labels, dtype=object)[codes].tolist() if labels else []
+    return codes.astype(np.int32), labels
 
 
 def footage_take_count(conn):
     """Number of distinct takes among the footage entries of a schema-3 ``entries`` table."""
     columns = read_entry_columns(conn, ("origin", "take"))
-    footage = np.array(columns["origin"], dtype=object) == "footage"
+    codes, labels = columns["origin"]
+    footage = np.isin(codes, [i for i, label in enumerate(labels) if label == "footage"])
     return int(np.unique(columns["take"][footage]).size)

@@ -4,7 +4,7 @@ The operator and ``eigenmotion info`` both call :func:`summarise_database`,
 so the sidebar and the terminal always say the same thing about a file.
 """
 
-from collections import Counter
+import numpy as np
 
 from .database import MotionDatabase
 
@@ -37,8 +37,9 @@ def summarise_database(path):
         return {
             "path": str(path),
             "entries": len(db),
-            "motions": dict(sorted(Counter(e.motion for e in db.entries).items())),
-            "views": len({(e.azimuth_deg, e.elevation_deg) for e in db.entries}),
+            "motions": _motion_counts(db),
+            "views": len(np.unique(np.stack([db.entry_column("azimuth_deg"),
+                                             db.entry_column("elevation_deg")], axis=1), axis=0)),
             "n_components": db.eigenspace.n_components_,
             "explained_variance": round(float(db.eigenspace.explained_variance_ratio_.sum()), 4),
             "template": db.template.get_params(),
@@ -74,3 +75,10 @@ def format_summary(summary):
         f"  threshold: {threshold}" + (" (motions without their own)" if per else ""),
         *([f"  per motion: {per}"] if per else []),
     ])
+
+
+def _motion_counts(db):
+    """{motion: entries}, sorted by motion."""
+    codes, labels = db.entry_column("motion")
+    counts = np.bincount(codes, minlength=len(labels))
+    return dict(sorted((labels[i], int(counts[i])) for i in np.flatnonzero(counts)))
