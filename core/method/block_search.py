@@ -62,11 +62,12 @@ class BlockSearch:
         self.starts = np.arange(0, n, block_size)
         self.ends = np.minimum(self.starts + block_size, n)
         head, tail = coords[:, :self.n_head], coords[:, self.n_head:]
-        self.sq_norms = np.einsum("ij,ij->i", coords, coords, dtype=np.float64).astype(np.float32)
-        self.head_sq = np.einsum("ij,ij->i", head, head, dtype=np.float64).astype(np.float32)
-        tail_norms = np.sqrt(np.einsum("ij,ij->i", tail, tail, dtype=np.float64))
-        box_lo = np.minimum.reduceat(head, self.starts, axis=0)
-        box_hi = np.maximum.reduceat(head, self.starts, axis=0)
+        head_sq = np.einsum("ij,ij->i", head, head, dtype=np.float64)
+        tail_sq = np.einsum("ij,ij->i", tail, tail, dtype=np.float64)
+        self.sq_norms = (head_sq + tail_sq).astype(np.float32)
+        self.head_sq = head_sq.astype(np.float32)
+        tail_norms = np.sqrt(tail_sq)
+        box_lo, box_hi = _block_extremes(head, self.starts, self.ends)
         self.box_mid, self.box_half = (box_lo + box_hi) / 2, (box_hi - box_lo) / 2
         self.tail_lo = np.minimum.reduceat(tail_norms, self.starts)
         self.tail_hi = np.maximum.reduceat(tail_norms, self.starts)
@@ -163,6 +164,19 @@ class BlockSearch:
         approx += minus2q[who, h:] @ self.coords[lo:hi, h:].T
         approx += self.sq_norms[None, lo:hi] - self.head_sq[None, lo:hi]
         return who, approx
+
+
+def _block_extremes(values, starts, ends):
+    """(lowest, highest) (n_blocks, d) of each block of rows of ``values`` (n, d): a block
+    at a time (``reduceat`` over the strided leading columns of a million rows took
+    0.44 s, this 0.12 s)."""
+    lo = np.empty((starts.size, values.shape[1]), values.dtype)
+    hi = np.empty_like(lo)
+    for b, (start, end) in enumerate(zip(starts, ends)):
+        block = values[start:end]
+        block.min(axis=0, out=lo[b])
+        block.max(axis=0, out=hi[b])
+    return lo, hi
 
 
 class _Shortlist:

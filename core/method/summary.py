@@ -38,8 +38,7 @@ def summarise_database(path):
             "path": str(path),
             "entries": len(db),
             "motions": _motion_counts(db),
-            "views": len(np.unique(np.stack([db.entry_column("azimuth_deg"),
-                                             db.entry_column("elevation_deg")], axis=1), axis=0)),
+            "views": _view_count(db),
             "n_components": db.eigenspace.n_components_,
             "explained_variance": round(float(db.eigenspace.explained_variance_ratio_.sum()), 4),
             "template": db.template.get_params(),
@@ -82,3 +81,12 @@ def _motion_counts(db):
     codes, labels = db.entry_column("motion")
     counts = np.bincount(codes, minlength=len(labels))
     return dict(sorted((labels[i], int(counts[i])) for i in np.flatnonzero(counts)))
+
+
+def _view_count(db):
+    """Distinct (azimuth, elevation) pairs: each coordinate numbered by its distinct
+    values, then the pairs of numbers counted (a sort of pairs of floats took 1 s at a
+    million entries)."""
+    _, az = np.unique(db.entry_column("azimuth_deg"), return_inverse=True)
+    levels, el = np.unique(db.entry_column("elevation_deg"), return_inverse=True)
+    return int(np.unique(az.astype(np.int64) * len(levels) + el).size)
