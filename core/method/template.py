@@ -268,7 +268,7 @@ class MotionTemplate:
         the differences without overlap or gaps.
         """
         n = frames.shape[0]
-        bounds = np.linspace(0, n, self.phases + 1).round().astype(int)
+        bounds = [round(i * n / self.phases) for i in range(self.phases + 1)]
         # Difference j compares frames j and j + step: it belongs to the phase of j + step.
         layers, shift = (self._changes(frames), self.step) if motion else (frames, 0)
         images = [self._overlay(layers[max(0, a - shift):max(0, b - shift)])
@@ -312,7 +312,10 @@ class MotionTemplate:
             smoothed = cv2.sepFilter2D(stack.reshape(-1, size), -1, taps, taps,
                                        borderType=cv2.BORDER_CONSTANT)
             diffs = smoothed.reshape(n, size + pad, size)[:, :size] * renorm
-        diffs[diffs < self.change_threshold] = 0.0
+        # Zero under change_threshold: values over the float32 just below it are kept.
+        below = float(np.nextafter(np.float32(self.change_threshold), np.float32(-np.inf)))
+        flat = diffs.reshape(-1, diffs.shape[-1])
+        cv2.threshold(flat, below, 0.0, cv2.THRESH_TOZERO, dst=flat)
         return diffs
 
     def _is_still(self, frames):
