@@ -133,6 +133,13 @@ def test_a_file_of_schema_2_loads_and_answers_the_same(db, saved, tmp_path, synt
         for mode in ("exact", "cell"):
             for a, b in zip(back.index.search(q, k=3, mode=mode), new.index.search(q, k=3, mode=mode)):
                 np.testing.assert_array_equal(a, b)
+        resaved = back.save(tmp_path / "resaved.sqlite")   # saved again: schema 3
+    conn = sqlite3.connect(resaved)
+    assert conn.execute("SELECT value FROM meta WHERE name='schema_version'").fetchone()[0] == "3"
+    conn.close()
+    with MotionDatabase.load(resaved) as again:
+        assert again.entries == tuple(entries)
+        np.testing.assert_array_equal(again.coordinates(), db.coordinates())
 
 
 def test_opened_read_only(saved):
