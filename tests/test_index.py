@@ -172,3 +172,16 @@ def test_bad_search_input(rng):
         BTreeIndex().fit(np.zeros((0, 4)))
     with pytest.raises(InputError, match="ids must be 3 unique integers"):
         BTreeIndex().fit(np.zeros((3, 4)), ids=[1, 1, 2])
+
+
+def test_a_leaf_size_past_what_sqlite_stores_is_written_in_smaller_leaves(tmp_path, rng, monkeypatch):
+    from eigenmotion.core.method import point_leaves
+
+    monkeypatch.setattr(point_leaves, "_LEAF_BYTES", 6 * (16 + 4 * 6))   # six points a leaf
+    points = pca_like(rng, 100, 6)
+    index = BTreeIndex(n_digits=4, n_sections=5, leaf_size=10 ** 9,
+                       path=str(tmp_path / "idx.sqlite")).fit(points)
+    sizes = [len(r[0]) // 8 for r in index.connection_.execute("SELECT ids FROM points")]
+    assert max(sizes) == 6 and sum(sizes) == 100
+    d, i = index.search(points[:5], k=1)
+    np.testing.assert_array_equal(i[:, 0], np.arange(5))

@@ -24,6 +24,8 @@ from ..errors import DatabaseError
 
 __all__ = ["write_points", "read_points", "read_point_rows", "cell_points"]
 
+_LEAF_BYTES = 64 << 20
+
 
 def write_points(conn, table, ids, keys, coords, leaf_size):
     """Store points as leaves of ``leaf_size`` in key order in a new ``table``, with the
@@ -36,7 +38,9 @@ def write_points(conn, table, ids, keys, coords, leaf_size):
     conn.execute(f"CREATE TABLE {table} (block INTEGER PRIMARY KEY, first_key INTEGER NOT NULL, "
                  "last_key INTEGER NOT NULL, ids BLOB NOT NULL, keys BLOB NOT NULL, "
                  "coords BLOB NOT NULL)")
-    step = max(1, int(leaf_size))
+    # A leaf is kept under _LEAF_BYTES whatever leaf_size asks: SQLite stores no value
+    # over 1 GB, and the search cuts its own blocks from the points in memory anyway.
+    step = max(1, min(int(leaf_size), _LEAF_BYTES // (16 + 4 * max(1, coords.shape[1]))))
     conn.executemany(f"INSERT INTO {table} VALUES (?, ?, ?, ?, ?, ?)", (
         (s // step + 1, int(keys[s]), int(keys[min(s + step, keys.size) - 1]),
          ids[s:s + step].astype("<i8").tobytes(), keys[s:s + step].astype("<i8").tobytes(),
