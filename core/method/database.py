@@ -111,8 +111,13 @@ class MotionDatabase:
     @property
     def motions(self):
         """Sorted motion ids present in the database."""
+        return list(self.motion_counts())
+
+    def motion_counts(self):
+        """{motion id: entries}, sorted by motion id."""
         codes, labels = self.entry_column("motion")
-        return sorted(labels[i] for i in np.flatnonzero(np.bincount(codes, minlength=len(labels))))
+        counts = np.bincount(codes, minlength=len(labels))
+        return dict(sorted((labels[i], int(counts[i])) for i in np.flatnonzero(counts)))
 
     def entry_column(self, name):
         """Every entry's field ``name`` (of :class:`Entry`) at once: an int64 / float64

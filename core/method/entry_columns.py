@@ -61,7 +61,7 @@ def write_entry_columns(conn, entries):
     for name, column in columns_of_entries(entries).items():
         if name in TEXT_COLUMNS:
             codes, labels = column
-            rows.append((name, _TEXT_CODES, json.dumps(labels), codes.astype("<i4").tobytes()))
+            rows.append((name, _TEXT_CODES, json.dumps(labels), codes.astype(_TEXT_CODES).tobytes()))
         else:
             rows.append((name, _DTYPES[name], None, column.astype(_DTYPES[name]).tobytes()))
     conn.executemany("INSERT INTO entries VALUES (?, ?, ?, ?)", rows)

@@ -37,7 +37,7 @@ def summarise_database(path):
         return {
             "path": str(path),
             "entries": len(db),
-            "motions": _motion_counts(db),
+            "motions": db.motion_counts(),
             "views": _view_count(db),
             "n_components": db.eigenspace.n_components_,
             "explained_variance": round(float(db.eigenspace.explained_variance_ratio_.sum()), 4),
@@ -74,13 +74,6 @@ def format_summary(summary):
         f"  threshold: {threshold}" + (" (motions without their own)" if per else ""),
         *([f"  per motion: {per}"] if per else []),
     ])
-
-
-def _motion_counts(db):
-    """{motion: entries}, sorted by motion."""
-    codes, labels = db.entry_column("motion")
-    counts = np.bincount(codes, minlength=len(labels))
-    return dict(sorted((labels[i], int(counts[i])) for i in np.flatnonzero(counts)))
 
 
 def _view_count(db):
