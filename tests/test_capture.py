@@ -27,10 +27,11 @@ def test_pick_up_footage_is_captured_as_pick_up(blend, capture_db, render_footag
     assert doc["size"] == [320, 240]
     track = doc["track"]
     assert set(track) == {"first_frame", "aspect", "contact_x", "contact_y", "top", "spread", "width",
-                          "cut", "head_x"}
+                          "cut", "head_x", "centre_y"}
     assert track["first_frame"] == 0 and track["aspect"] == pytest.approx(0.75)
     assert all(len(track[k]) == n
-               for k in ("contact_x", "contact_y", "top", "spread", "width", "cut", "head_x"))
+               for k in ("contact_x", "contact_y", "top", "spread", "width", "cut", "head_x",
+                         "centre_y"))
     with MotionDatabase.load(capture_db) as db:
         thresholds = db.motion_thresholds
     assert sorted(thresholds) == sorted(MOTIONS)

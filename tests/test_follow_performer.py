@@ -7,6 +7,8 @@ signals of a known rate, and the library clips themselves (a one-shot clip's own
 own speed).
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,7 @@ from eigenmotion.core.footage.capture import Segment
 from eigenmotion.core.footage.track import PersonTrack
 from eigenmotion.core.rotations import matrix_to_quaternion
 from eigenmotion.core.transfer import observed
+from eigenmotion.core.transfer.lineup import clip_centre_height, clip_onset
 from eigenmotion.core.transfer.performer import follow_performer
 from eigenmotion.core.transfer.timeline import REST_FACING, bake_performance, sample_clip
 from tools.filmed_person import FILMED_SIZE as SIZE
@@ -77,14 +80,21 @@ def test_a_fall_plays_at_about_its_own_speed_then_lies_still(stretch, rate):
     perf = bake_performance(segs, n, fps)
     blend = int(round(0.3 * fps))
     rate = part.n_frames / n_fall if 0.8 <= part.n_frames / n_fall <= 1.25 else rate
+    # Segments not from footage (a script): the clip starts at its segment's start. Footage
+    # that cannot say where the body went down puts the clip's onset there instead.
+    start = [t["start"] for t in perf.timing if t["motion"] == "fall"][0]
+    assert start == 80
+    unseen = bake_performance(segs, n, fps, centre=np.full(n, np.nan))
+    assert [t["start"] for t in unseen.timing if t["motion"] == "fall"][0] == \
+        80 - round(clip_onset(clip_centre_height(part)) / rate)
     # After the blend: the clip's own poses, at its own speed or at most 0.8-1.25 of it
     # (a fall cut short plays on into the still after it).
     last = int(np.ceil((part.n_frames - 1) / rate))
     k = np.arange(blend, last + 1)
     expected, _ = sample_clip(part, k * rate)
-    np.testing.assert_allclose(perf.deltas[80 + k], expected, atol=1e-6)
+    np.testing.assert_allclose(perf.deltas[start + k], expected, atol=1e-6)
     # Then its final pose, held through the rest of the segment and the still after it.
-    held = perf.deltas[80 + last:]
+    held = perf.deltas[start + last:]
     np.testing.assert_allclose(held, np.broadcast_to(part.deltas[-1], held.shape), atol=1e-9)
 
 
@@ -264,42 +274,78 @@ def test_a_take_that_is_all_walking_on_the_spot_is_still_keyed():
 
 @pytest.mark.parametrize("shift", [-12, 0, 9])
 def test_a_fall_starts_where_the_figure_goes_down_in_the_footage(shift):
-    """Oracle: the figure's height share (what the footage shows) is the fall clip's own,
-    starting ``shift`` frames from the segment's start, with noise and unseen frames; the
-    keyed fall starts there (issue 16: the active phase where the footage's motion is)."""
-    from eigenmotion.core.transfer.lineup import clip_stature
-
+    """Oracle: the height of the figure's centre (what the footage shows) is the fall clip's
+    own, starting ``shift`` frames from the segment's start, with noise and unseen frames;
+    the keyed fall starts there (issue 16: the active phase where the footage's motion is).
+    Where the footage cannot say, the clip's onset lands on the segment's start."""
     part = active_part(build_clip("fall"))
     segs, n = _walk_then_fall(n_fall=part.n_frames)
     fps = 30.0
-    own = clip_stature(part)
-    stature = np.ones(n)
+    own = clip_centre_height(part)
+    centre = np.ones(n)
     begin = 80 + shift
-    stature[begin:begin + own.size] = own
-    stature[begin + own.size:] = own[-1]
+    centre[begin:begin + own.size] = own
+    centre[begin + own.size:] = own[-1]
     rng = np.random.default_rng(4)
-    stature += rng.normal(0, 0.03, n)
-    stature[rng.random(n) < 0.2] = np.nan                          # frames nobody was measured
-    perf = bake_performance(segs, n, fps, stature=stature)
+    centre += rng.normal(0, 0.03, n)
+    centre[rng.random(n) < 0.2] = np.nan                           # frames nobody was measured
+    perf = bake_performance(segs, n, fps, centre=centre)
     fall = perf.timing[[t["motion"] for t in perf.timing].index("fall")]
     assert fall["first"] == 80                                      # the segment as recognised
+    half_down = np.flatnonzero(part.root[:, 2] < part.root[:, 2].min() / 2)[0]
     drop = np.flatnonzero(perf.root[:, 2] < part.root[:, 2].min() / 2)[0]
-    assert abs(drop - (begin + np.flatnonzero(part.root[:, 2] < part.root[:, 2].min() / 2)[0])) <= 1
-    without = bake_performance(segs, n, fps)
-    assert np.flatnonzero(without.root[:, 2] < part.root[:, 2].min() / 2)[0] == \
-        80 + np.flatnonzero(part.root[:, 2] < part.root[:, 2].min() / 2)[0]
+    assert abs(drop - (begin + half_down)) <= 1
+    unseen = bake_performance(segs, n, fps, centre=np.full(n, np.nan))
+    assert clip_onset(own) > 5                                      # its arms move first
+    assert abs(np.flatnonzero(unseen.root[:, 2] < part.root[:, 2].min() / 2)[0]
+               - (80 - clip_onset(own) + half_down)) <= 1
+    script = bake_performance(segs, n, fps)                         # segments not from footage
+    assert np.flatnonzero(script.root[:, 2] < part.root[:, 2].min() / 2)[0] == 80 + half_down
 
 
-def test_a_fall_is_not_moved_without_a_seen_figure_or_a_height_change():
+def test_where_the_footage_cannot_say_a_fall_s_onset_lands_on_the_segment_s_start():
     from eigenmotion.core.transfer.lineup import lined_up_start
 
     fall = active_part(build_clip("fall"))
+    own = clip_centre_height(fall)
+    onset = clip_onset(own)
+    assert abs(own[onset] - own[0]) >= 0.1 * (own.max() - own.min()) > abs(own[onset - 1] - own[0])
     seen = np.full(200, np.nan)
     seen[::4] = 0.5                                                  # a quarter measured
-    assert lined_up_start(fall, 1.0, seen, 80, 50, 110, 30.0) == 80
-    assert lined_up_start(fall, 1.0, None, 80, 50, 110, 30.0) == 80
-    wave = build_clip("wave_one_hand")                               # its height hardly changes
+    unseen = np.full(200, np.nan)
+    assert lined_up_start(fall, 1.0, seen, 80, 50, 110, 30.0) == 80 - onset
+    assert lined_up_start(fall, 1.0, unseen, 80, 50, 110, 30.0) == 80 - onset
+    assert lined_up_start(fall, 2.0, unseen, 80, 50, 110, 30.0) == 80 - round(onset / 2)
+    assert lined_up_start(fall, 1.0, unseen, 80, 78, 110, 30.0) == 78  # no earlier than allowed
+    assert lined_up_start(fall, 1.0, None, 80, 50, 110, 30.0) == 80    # a script: where it says
+    wave = build_clip("wave_one_hand")                               # its centre hardly moves
     assert lined_up_start(wave, 1.0, np.ones(200), 80, 50, 110, 30.0) == 80
+    assert lined_up_start(wave, 1.0, None, 80, 50, 110, 30.0) == 80
+    # The centre of mass: both arms raised lift it by under a tenth, a fall lowers it
+    # by more than half, and the hips' first 10 cm of drop is within two frames of its onset.
+    both = clip_centre_height(build_clip("wave_both_hands"))
+    assert both.max() - both.min() < 0.1 < 0.5 < own.max() - own.min()
+    assert abs(onset - np.argmax(fall.root[:, 2] < fall.root[0, 2] - 0.1)) <= 2
+
+
+def test_the_centre_height_is_one_standing_and_follows_the_body_down():
+    """Oracle: a person-shaped solid filmed through a known camera standing, then one of
+    half the height (its centre half as high) at the same floor points."""
+    camera = _camera(20.0, 2.4)
+    n = 40
+    path = np.stack([np.linspace(-1.0, 1.0, n), np.full(n, 4.0)], axis=1)
+    standing, low = filmed(camera, path), filmed(camera, path, person=0.875)
+    half = n // 2
+    parts = [np.concatenate([getattr(standing, k)[:half], getattr(low, k)[half:]])
+             for k in ("contact", "top", "spread", "width", "cut", "head_x", "centre")]
+    track = PersonTrack(0, standing.aspect, *parts)
+    centre = observed.centre_height(camera, track)
+    np.testing.assert_allclose(centre[:half], 1.0, atol=0.03)
+    np.testing.assert_allclose(centre[half:], 0.5, atol=0.05)
+    cut = dataclasses.replace(track, cut=np.arange(n) % 2 == 1)
+    assert np.isnan(observed.centre_height(camera, cut)[1::2]).all()
+    older = dataclasses.replace(track, centre=None)                  # recorded before it was kept
+    assert np.isnan(observed.centre_height(camera, older)).all()
 
 
 def test_legs_that_hang_from_a_bone_above_the_hips_travel_with_them():

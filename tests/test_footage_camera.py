@@ -109,15 +109,20 @@ def test_track_geometry_and_json_round_trip():
     assert track.top[0] == pytest.approx(20 / 160) and track.spread[0] == pytest.approx(30 / 160)
     assert track.width[0] == pytest.approx(30 / 160)
     assert track.head_x[0] == pytest.approx(66 / 160)     # the middle of columns 62-69
+    rows = np.repeat(np.arange(120) + 0.5, np.count_nonzero(mask, axis=1))
+    assert track.centre[0] == pytest.approx(rows.mean() / 160)     # the mean row of its pixels
+    assert np.isnan(track.centre[1])
     assert track.visible.tolist() == [True, False, True]
     assert track.whole.tolist() == [True, False, False] and track.cut.tolist() == [False, False, True]
     again = PersonTrack.from_json(track.to_json())
     np.testing.assert_allclose(again.contact, track.contact, atol=1e-5)
     np.testing.assert_allclose(again.head_x, track.head_x, atol=1e-5)
+    np.testing.assert_allclose(again.centre, track.centre, atol=1e-5)
     assert again.cut.tolist() == track.cut.tolist()
     # A capture written before the head was kept still loads: no head column anywhere.
-    old = {k: v for k, v in track.to_json().items() if k != "head_x"}
+    old = {k: v for k, v in track.to_json().items() if k not in ("head_x", "centre_y")}
     assert np.isnan(PersonTrack.from_json(old).head_x).all()
+    assert np.isnan(PersonTrack.from_json(old).centre).all()    # nor a centre
     with pytest.raises(InputError, match="the capture's person track has lists of different"):
         PersonTrack.from_json({**track.to_json(), "top": [0.1]})
     with pytest.raises(InputError, match="the capture's person track is malformed"):

@@ -1,4 +1,5 @@
-"""What the footage says about how the performer moved: path, speed, heading, cadence.
+"""What the footage says about how the performer moved: path, speed, heading, cadence,
+and how high their body's centre is.
 
 All of it comes from the person track (:mod:`..footage.track`) and the fitted
 camera (:mod:`.footage_camera`), so it is measured, not taken from the
@@ -12,7 +13,8 @@ import numpy as np
 
 from .footage_camera import UPRIGHT_SHARE
 
-__all__ = ["smoothed", "filled", "floor_path", "stature", "velocity", "heading", "step_rate"]
+__all__ = ["smoothed", "filled", "floor_path", "centre_height", "velocity", "heading",
+           "step_rate"]
 
 SMOOTH_SECONDS = 0.25     # the path's smoothing (1 sd): well under a step, over the pixel jitter
 HEADING_SECONDS = 0.5     # the heading's (1 sd): the ground contact hops from foot to foot
@@ -101,16 +103,29 @@ def _height_share(camera, track):
         return (contact[:, 1] - track.top * camera.size[0]) / standing, standing
 
 
-def stature(camera, track):
-    """The figure's height (n,) as a share of a person standing where it touches the floor.
+def centre_height(camera, track):
+    """How high the figure's centre is (n,), as a share of where it is while they stand.
 
-    About 1 while the person stands or walks, falling towards 0.2 as they lie down: what
-    a one-shot motion is lined up with (:mod:`.timeline`). NaN where nobody is in view, the
-    picture's edge cuts the figure, or the contact is at or above the horizon.
+    The centre (the mean row of the figure's pixels) above the ground contact, over the
+    height of a person standing there (:meth:`~.footage_camera.FootageCamera.standing_tops`),
+    divided by its median over the frames where the figure is upright (at least
+    :data:`~.footage_camera.UPRIGHT_SHARE` of a standing person): about 1 while the person
+    stands or walks, falling towards 0.2 as they lie down, and, unlike the figure's top,
+    not held up by raised arms. What a one-shot motion is lined up with
+    (:mod:`.lineup`). NaN where nobody is in view, the picture's edge cuts the figure,
+    the contact is at or above the horizon, or the track has no centre (recorded
+    before it was kept); all NaN when the figure is never seen upright.
     """
     share, standing = _height_share(camera, track)
-    share[~track.whole | ~(standing > 0)] = np.nan
-    return share
+    contact_y = track.contact[:, 1] * camera.size[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        centre = (contact_y - track.centre * camera.size[0]) / standing
+    centre[~track.whole | ~(standing > 0)] = np.nan
+    with np.errstate(invalid="ignore"):
+        upright = np.isfinite(centre) & (share >= UPRIGHT_SHARE)
+    if not upright.any():
+        return np.full(centre.shape, np.nan)
+    return centre / float(np.median(centre[upright]))
 
 
 def velocity(path, fps):

@@ -161,7 +161,7 @@ def follow_performer(doc, segments, clip_for=library_clip, first_frame=0, params
     if n < 1:
         raise InputError(f"nothing to key: the capture ends at frame {doc['frame_count'] - 1}, "
                          f"before its start {first_frame}")
-    camera, path, spread, stature, note = None, None, None, None, "the capture has no person track"
+    camera, path, spread, centre, note = None, None, None, None, "the capture has no person track"
     if doc.get("track") and doc.get("size"):
         track = PersonTrack.from_json(doc["track"])
         spread = _rows(track.spread, track, first_frame, n)
@@ -177,10 +177,12 @@ def follow_performer(doc, segments, clip_for=library_clip, first_frame=0, params
             note = ""
             path = observed.filled(_rows(observed.floor_path(camera, track, fps), track,
                                          first_frame, n))
-            stature = _rows(observed.stature(camera, track), track, first_frame, n)
+            centre = _rows(observed.centre_height(camera, track), track, first_frame, n)
             if not np.isfinite(path).all():
-                camera, path, stature = None, None, None
+                camera, path, centre = None, None, None
                 note = "the person is never seen on the floor"
+    if centre is None:   # footage that cannot say where the body went down (not a script)
+        centre = np.full(n, np.nan)
     performance = bake_performance(segments, n, fps, first_frame, clip_for, path, spread,
-                                   stature=stature)
+                                   centre=centre)
     return FollowedPerformance(performance, camera, note)

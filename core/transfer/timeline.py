@@ -102,7 +102,7 @@ def library_clip(segment):
 
 
 def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_clip, path=None,
-                     spread=None, camera_xy=(0.0, 0.0), stature=None):
+                     spread=None, camera_xy=(0.0, 0.0), centre=None):
     """The avatar performance for footage frames ``first_frame .. first_frame + n_frames - 1``.
 
     Parameters
@@ -121,10 +121,12 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
         The lower legs' spread per frame (:class:`~..footage.track.PersonTrack`), for cadence.
     camera_xy : (float, float)
         Where the camera stands on the floor: a matched view's azimuth is read from it.
-    stature : ndarray, shape (n_frames,), optional
-        The figure's height as a share of a standing person's (:func:`.observed.stature`):
-        a one-shot clip starts where its own height changes the same way
-        (:func:`.lineup.lined_up_start`).
+    centre : ndarray, shape (n_frames,), optional
+        How high the figure's centre is, as a share of where it is while the person
+        stands (:func:`.observed.centre_height`): a one-shot clip starts where its own
+        centre moves the same way (:func:`.lineup.lined_up_start`), or with its onset on
+        the segment's start where that is NaN throughout; None for segments not from
+        footage (a script), whose one-shot clips start at their segments' starts.
 
     Returns
     -------
@@ -133,7 +135,7 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
     if n_frames < 1:
         raise InputError(f"cannot bake a performance of {n_frames} frames")
     fps = float(fps)
-    state = _Bake(n_frames, fps, path, spread, np.asarray(camera_xy, dtype=np.float64), stature)
+    state = _Bake(n_frames, fps, path, spread, np.asarray(camera_xy, dtype=np.float64), centre)
     pieces = []
     for seg in segments:
         a, b = max(seg.start_frame - first_frame, 0), min(seg.end_frame - first_frame, n_frames - 1)
@@ -185,11 +187,11 @@ def _spill(pieces, i):
 class _Bake:
     """The performance being filled segment by segment (frames not yet keyed are NaN)."""
 
-    def __init__(self, n, fps, path, spread, camera_xy, stature=None):
+    def __init__(self, n, fps, path, spread, camera_xy, centre=None):
         from ..avatar import rig
 
         self.fps, self.camera_xy = fps, camera_xy
-        self.stature = None if stature is None else np.asarray(stature, dtype=np.float64)
+        self.centre = None if centre is None else np.asarray(centre, dtype=np.float64)
         self.path = None if path is None else np.asarray(path, dtype=np.float64)
         # The heading along the whole path, read once (each gait segment takes its share).
         self.travel = None if path is None else observed.heading(self.path, fps)
@@ -240,13 +242,14 @@ class _Bake:
 
     def one_shot(self, clip, a, b, seg, spill):
         """A clip's moving part at (about) its natural speed, then its end pose; it starts
-        where the figure's height changes as the clip's does (near frame a) and may play
+        where the figure's centre moves as the clip's does (near frame a; where the
+        footage cannot say, with its onset on frame a) and may play
         on to frame ``spill`` (the end of the held stretch after it)."""
         natural = (clip.n_frames - 1) / clip.fps * self.fps + 1   # footage frames it takes
         rate = float(np.clip(natural / (b - a + 1), *ONE_SHOT_RATES)) if b > a else 1.0
         step = rate * clip.fps / self.fps                          # clip frames a frame
         reach = int(round(ALIGN_SECONDS * self.fps))
-        start = lined_up_start(clip, step, self.stature, a, max(a - reach, self.played + 1),
+        start = lined_up_start(clip, step, self.centre, a, max(a - reach, self.played + 1),
                                min(a + reach, b), self.fps)
         first = min(a, start)
         n = min(max(b - start + 1, int(np.ceil((clip.n_frames - 1) / step)) + 1),
