@@ -89,18 +89,19 @@ def floor_path(camera, track, fps):
     # The contact is where the feet are only if the figure is as tall as a person standing
     # there: one much shorter has its legs hidden (behind a table) or is not standing.
     with np.errstate(invalid="ignore"):
-        tall_enough = _height_share(camera, track)[0] >= UPRIGHT_SHARE   # NaN: not
+        tall_enough = _height_shares(camera, track, track.top)[0] >= UPRIGHT_SHARE   # NaN: not
     points[feet_out | ~tall_enough] = np.nan
     return filled(smoothed(points, SMOOTH_SECONDS * fps))
 
 
-def _height_share(camera, track):
-    """(share, standing) (n,): the figure's height over that of a person standing on its
-    ground contact, and that person's height in pixels (NaN at or above the horizon)."""
+def _height_shares(camera, track, *rows):
+    """(shares..., standing) (n,) each: the height of each of ``rows`` (y, picture
+    widths, (n,)) above the ground contact over that of a person standing on it, and
+    that person's height in pixels (NaN at or above the horizon)."""
     contact = track.contact * camera.size[0]
     standing = contact[:, 1] - camera.standing_tops(contact)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return (contact[:, 1] - track.top * camera.size[0]) / standing, standing
+        return tuple((contact[:, 1] - y * camera.size[0]) / standing for y in rows) + (standing,)
 
 
 def centre_height(camera, track):
@@ -116,10 +117,7 @@ def centre_height(camera, track):
     the contact is at or above the horizon, or the track has no centre (recorded
     before it was kept); all NaN when the figure is never seen upright.
     """
-    share, standing = _height_share(camera, track)
-    contact_y = track.contact[:, 1] * camera.size[0]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        centre = (contact_y - track.centre * camera.size[0]) / standing
+    share, centre, standing = _height_shares(camera, track, track.top, track.centre)
     centre[~track.whole | ~(standing > 0)] = np.nan
     with np.errstate(invalid="ignore"):
         upright = np.isfinite(centre) & (share >= UPRIGHT_SHARE)

@@ -124,9 +124,10 @@ def bake_performance(segments, n_frames, fps, first_frame=0, clip_for=library_cl
     centre : ndarray, shape (n_frames,), optional
         How high the figure's centre is, as a share of where it is while the person
         stands (:func:`.observed.centre_height`): a one-shot clip starts where its own
-        centre moves the same way (:func:`.lineup.lined_up_start`), or with its onset on
-        the segment's start where that is NaN throughout; None for segments not from
-        footage (a script), whose one-shot clips start at their segments' starts.
+        centre moves the same way (:func:`.lineup.lined_up_start`), or, where it is
+        measured too seldom near the segment (NaN: not measured), with its onset on the
+        segment's start; None for segments not from footage (a script), whose one-shot
+        clips start at their segments' starts.
 
     Returns
     -------
