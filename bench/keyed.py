@@ -63,6 +63,11 @@ CAMERAS = (("low", (640, 480), 1.3, 5.0, 65.0), ("cctv", (320, 240), 2.5, 20.0, 
            ("ceiling", (640, 480), 2.9, 30.0, 75.0), ("narrow", (320, 240), 1.8, 12.0, 50.0))
 
 
+# How far each camera's box room is turned about the vertical (degrees): seen from a
+# corner to nearly face on (tools.box_room).
+ROOM_TURNS = (10.0, 30.0, 50.0, 70.0)
+
+
 def takes():
     """(name, start, steps) of the scripted takes."""
     from tools.performer_footage import Step
@@ -84,7 +89,7 @@ def run_takes(db, fps=30.0):
             camera = FootageCamera(size, size[0] / 2 / np.tan(np.radians(hfov / 2)), tilt, height)
             for name, start, steps in takes():
                 out = pathlib.Path(tmp) / f"{cam_name}_{name.replace('+', '_')}.avi"
-                truth = render_take(steps, camera, out, fps, start, seed=k)
+                truth = render_take(steps, camera, out, fps, start, seed=k, room_turn=ROOM_TURNS[k])
                 plate = cv2.imread(str(out.with_suffix(".plate.png")))
                 doc, segments, _ = capture_video(str(out), db, plate=plate)
                 answers = ",".join(dict.fromkeys(s.motion for s in segments))
@@ -105,11 +110,19 @@ def _print_take(r):
     onset = "" if r["fall_onset"] is None else f"{r['fall_onset']:+d}"
     if r["fall_missing"]:
         onset = "missed"
-    print(f"{r['take']:<13} {r['camera_name']:<8} {'true' if r['fov_known'] else ' 60°':>4} "
+    lens = "true" if r["fov_known"] else _fov_label(r["lens"], cam)
+    print(f"{r['take']:<13} {r['camera_name']:<8} {lens:>12} "
           f"{fitted:<24} {r['path_median']:5.2f} {r['path_p90']:5.2f} {r['path_share']:6.1%} "
           f"{r['speed']:5.2f} {r['cadence']:5.2f} {r['source']:<14} {r['facing']:5.1f} "
           f"{onset:>6} {r['pop']:5.1f}   {r['old'][0] / r['true_speed']:5.2f} "
           f"{r['old'][1] / r['true_cadence']:5.2f}  {r['answers']}", flush=True)
+
+
+def _fov_label(source, cam):
+    """The field of view keying used where none was given, and where it came from."""
+    if cam is None:
+        return "-"
+    return f"{source} {np.degrees(2 * np.arctan(cam.size[0] / 2 / cam.focal_px)):.0f}°"
 
 
 def print_take_totals(rows):
@@ -124,7 +137,7 @@ def print_take_totals(rows):
         h = [abs(r["camera"].height / r["truth"][0] - 1) for r in rs]
         t = [abs(r["camera"].pitch_deg - r["truth"][1]) for r in rs]
         med = statistics.median
-        print(f"{'given' if known else 'default 60°':<14} {len(rs):>5} {med(h):10.1%} {med(t):7.1f}° "
+        print(f"{'given' if known else 'not given':<14} {len(rs):>5} {med(h):10.1%} {med(t):7.1f}° "
               f"{med([r['path_median'] for r in rs]):7.2f}m {med([r['path_share'] for r in rs]):9.1%} "
               f"{med([r['speed'] for r in rs]):8.2f}× {med([r['cadence'] for r in rs]):8.2f}× "
               f"{med([r['facing'] for r in rs]):6.1f}° {max(r['pop'] for r in rs):7.1f}° "
@@ -252,7 +265,8 @@ def run_le2i(db):
         onset = None
         if row["label"] == "fall":
             onset = _le2i_onset(perf, int(row["fall_start_frame"]) - 1, fps)
-        out.append({"room": row["room"], "camera": followed.camera, "speeds": speeds,
+        out.append({"room": row["room"], "camera": followed.camera, "lens": followed.lens,
+                    "speeds": speeds,
                     "fall": row["label"] == "fall", "fall_onset": onset,
                     "cadences": [(t["last"] - t["first"], t["steps_per_second"], t["cadence"])
                                  for t in gaits], "old": old_keying(segments, fps),
@@ -284,7 +298,7 @@ def print_le2i(results):
     print()
     print(f"{'room':<15} {'videos':>6} {'camera m (IQR)':>16} {'tilt ° (IQR)':>14} "
           f"{'speed m/s (IQR)':>16} {'steps/s (IQR)':>14} {'from steps':>10} {'old speed':>9} "
-          f"{'old steps':>9} {'max turn':>8} {'fall onset s (med |.|)':>22}")
+          f"{'old steps':>9} {'max turn':>8} {'fall onset s (med |.|)':>22} {'room lens':>9}")
     for room in sorted({r["room"] for r in results}):
         rs = [r for r in results if r["room"] == room]
         cams = [r["camera"] for r in rs if r["camera"] is not None]
@@ -299,7 +313,8 @@ def print_le2i(results):
               f"{t[1]:5.1f} ({t[0]:.0f}-{t[2]:.0f}) {speeds[1]:5.2f} ({speeds[0]:.2f}-{speeds[2]:.2f}) "
               f"{steps[1]:4.2f} ({steps[0]:.1f}-{steps[2]:.1f}) {from_steps:10.0%} "
               f"{statistics.median(o[0] for o in old):9.2f} {statistics.median(o[1] for o in old):9.2f} "
-              f"{max(r['pop'] for r in rs):7.1f}° {_onsets(rs):>22}")
+              f"{max(r['pop'] for r in rs):7.1f}° {_onsets(rs):>22} "
+              f"{sum(r['lens'] == 'room' for r in rs):>4} of {len(cams)}")
 
 
 def main(argv=None):
@@ -314,7 +329,7 @@ def main(argv=None):
         from tools.package_alias import load_package
 
         load_package()
-        print(f"{'take':<13} {'camera':<8} {'fov':>4} {'fitted/true height, tilt':<24} "
+        print(f"{'take':<13} {'camera':<8} {'fov':>12} {'fitted/true height, tilt':<24} "
               f"{'path':>5} {'p90':>5} {'/dist':>6} {'speed':>5} {'steps':>5} {'(from)':<14} "
               f"{'face°':>5} {'fall':>6} {'pop°':>5}   {'old speed, steps':>11}  answers")
         rows = run_takes(db)

@@ -77,6 +77,9 @@ def test_the_field_of_view_follows_the_full_frame_and_the_users_word_comes_first
         math.degrees(2 * math.atan(0.5 * 36 / diagonal)))
     assert horizontal_fov(26.0, (1920, 1080)) == pytest.approx(71.9, abs=0.1)
     doc = {"focal_35mm": 26.0, "size": [1920, 1080]}
-    assert field_of_view(doc, FollowParams()) == pytest.approx(71.9, abs=0.1)
-    assert field_of_view(doc, FollowParams(field_of_view=50.0)) == 50.0
-    assert field_of_view({"focal_35mm": None, "size": [640, 480]}, FollowParams()) == 60.0
+    fov, source = field_of_view(doc, FollowParams())
+    assert (fov, source) == (pytest.approx(71.9, abs=0.1), "recorded")
+    assert field_of_view(doc, FollowParams(field_of_view=50.0)) == (50.0, "given")
+    # No lens recorded and no footage to read the room from: an unknown camera's.
+    assert field_of_view({"focal_35mm": None, "size": [640, 480]}, FollowParams(),
+                         (0, 10)) == (60.0, "default")

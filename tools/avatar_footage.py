@@ -30,15 +30,18 @@ def open_avatar(variant="heavy"):
     return arm, body
 
 
-def film_avatar(body, cam, frames, path, fps=30.0, seed=0):
+def film_avatar(body, cam, frames, path, fps=30.0, seed=0, room=None):
     """Write the avatar's silhouette at scene ``frames`` through ``cam`` (PinholeCamera) as a
-    video over a textured room with sensor noise; the room alone goes to ``<name>.plate.png``.
-    The current file is replaced by a fresh empty one afterwards."""
+    video over ``room`` (an (h, w, 3) uint8 picture; default a texture of blurred noise) with
+    sensor noise; the room alone goes to ``<name>.plate.png``. The current file is replaced
+    by a fresh empty one afterwards."""
     size = tuple(cam.resolution)
     _, tris = avatar.mesh_arrays(body.data)
     fast = ClosedMeshRasteriser(tris)
     rng = np.random.default_rng(seed)
-    room = cv2.GaussianBlur(rng.integers(60, 200, (size[1], size[0], 3)).astype(np.uint8), (0, 0), 3)
+    if room is None:
+        room = cv2.GaussianBlur(rng.integers(60, 200, (size[1], size[0], 3)).astype(np.uint8),
+                                (0, 0), 3)
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), fps, size)
     # Saturated clothes on a grey room: the silhouette is the test, not the colour.
     colour = ((40, 70, 150), (150, 60, 40), (40, 140, 60))[seed % 3]

@@ -47,8 +47,11 @@ def scripted(steps, fps, start):
     return segments, np.concatenate(path)
 
 
-def render_take(steps, camera, out, fps=30.0, start=(0.0, 5.0), seed=0):
+def render_take(steps, camera, out, fps=30.0, start=(0.0, 5.0), seed=0, room_turn=None):
     """Render a take through ``camera`` (FootageCamera) to ``out``; returns the truth.
+
+    With ``room_turn`` (degrees) the take is filmed in a box room turned that much
+    about the vertical (:func:`tools.box_room.box_room`), else over a texture of noise.
 
     Returns
     -------
@@ -67,5 +70,10 @@ def render_take(steps, camera, out, fps=30.0, start=(0.0, 5.0), seed=0):
     hips_xy = skeleton.heads[skeleton.names.index("Hips"), :2]
     key_motion_on(arm, truth.deltas, truth.root, facing=truth.facing,
                   floor=truth.root[:, :2] - hips_xy)
-    film_avatar(body, camera.pinhole(), range(1, n + 1), out, fps, seed)
+    room = None
+    if room_turn is not None:
+        from tools.box_room import box_room
+
+        room = box_room(camera, room_turn, seed=seed)
+    film_avatar(body, camera.pinhole(), range(1, n + 1), out, fps, seed, room)
     return {"segments": segments, "path": path, "performance": truth, "frames": n}

@@ -84,7 +84,8 @@ def score_take(truth, doc, segments, fps, params):
     keyed_falls = [t for t in perf.keyed if t[0] == "fall"]
     onset = keyed_drop(perf, true) if fall and keyed_falls else None
     cam = followed.camera
-    return {"performance": perf, "camera": cam, "note": followed.note, "path_median": float(np.median(error)),
+    return {"performance": perf, "camera": cam, "note": followed.note, "lens": followed.lens,
+            "path_median": float(np.median(error)),
             "path_p90": float(np.percentile(error, 90)),
             "path_share": float(np.median(error / distance)),
             "speed": speed(perf.root) / speed(true.root), "facing": float(np.median(facing)),

@@ -79,7 +79,7 @@ def key_segments(arm, segments, doc, first_frame=0, mapping_name=None, nla=False
             "frames": (scene.frame_start, scene.frame_end),
             "camera": None if camera is None else {
                 "height_m": round(camera.height, 3), "pitch_deg": round(camera.pitch_deg, 2),
-                "lens_mm": round(camera.lens_mm, 2)},
+                "lens_mm": round(camera.lens_mm, 2), "lens_from": followed.lens},
             "note": followed.note}
 
 
@@ -89,7 +89,11 @@ def camera_summary(report):
     if cam is None:
         return f"keyed in place, no footage camera: {report['note']}"
     return (f"footage camera {cam['height_m']:.2f} m high, tilted {cam['pitch_deg']:.1f}°, "
-            f"{cam['lens_mm']:.1f} mm")
+            f"{cam['lens_mm']:.1f} mm ({LENS_FROM.get(cam.get('lens_from'), 'lens')})")
+
+
+LENS_FROM = {"given": "lens given", "recorded": "lens the file records",
+             "room": "lens from the room's edges", "default": "default lens: unknown camera"}
 
 
 def _to_nla(arm, perf, root, floor, facing, mapping, frame_start, first_frame, blend, target):

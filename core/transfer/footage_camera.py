@@ -23,11 +23,12 @@ at chest height to a camera under a ceiling). The person's floor position in
 every frame is then the ground contact's ray met with the floor (ground-plane
 back-projection).
 
-The focal length is not fitted: for a level camera the picture cannot tell
-it (the top's and the contact's rows keep their ratio at any focal length,
-and verticals do not lean), and fitted on the scripted takes of
+The focal length is not fitted here: for a level camera a person cannot
+tell it (the top's and the contact's rows keep their ratio at any focal
+length, and verticals do not lean), and fitted on the scripted takes of
 ``bench/keyed`` it did worse than the default field of view
-(``docs/benchmarks.md``).
+(``docs/benchmarks.md``). It is given: the user's, the file's, or the one
+the room's edges pin (:mod:`..footage.room_lens`).
 
 World axes of the result: the camera stands over the origin looking along
 +y, z up, metres.

@@ -7,6 +7,7 @@ measured through it (:mod:`.observed`), and the segments baked along that
 path at the footage's own frame rate (:mod:`.timeline`).
 """
 
+import pathlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +15,7 @@ import numpy as np
 from ..avatar.motion_library import loops
 from ..errors import InputError
 from ..footage.lens import horizontal_fov
+from ..footage.room_lens import room_lens, room_plate
 from ..footage.track import PersonTrack
 from ..params import FollowParams
 from . import observed
@@ -38,11 +40,14 @@ class FollowedPerformance:
         None when the capture has no person track, or nobody stood on the floor.
     note : str
         Why there is no camera (shown to the user), else "".
+    lens : str
+        Where the camera's field of view came from (:func:`field_of_view`), "" without one.
     """
 
     performance: Performance
     camera: FootageCamera | None
     note: str = ""
+    lens: str = ""
 
 
 def check_follow_params(params):
@@ -64,15 +69,35 @@ def check_follow_params(params):
     return params
 
 
-def field_of_view(doc, params):
-    """Horizontal field of view (degrees) to fit the camera with: the user's, else the one
-    the footage's own lens gives (its recorded 35 mm-equivalent focal length), else an
-    unknown camera's."""
+def field_of_view(doc, params, frames=None):
+    """(horizontal field of view in degrees, where it came from) to fit the camera with.
+
+    The user's (``"given"``), else the one the footage's own lens gives (its
+    recorded 35 mm-equivalent focal length: ``"recorded"``), else the one the
+    room's straight edges pin (:func:`~..footage.room_lens.room_lens`, on the
+    median of frames spread over ``frames`` = (first, last), when the footage
+    can be read: ``"room"``), else an unknown camera's (``"default"``).
+    """
     if params.field_of_view is not None:
-        return float(params.field_of_view)
+        return float(params.field_of_view), "given"
     if doc.get("focal_35mm") and doc.get("size"):
-        return horizontal_fov(doc["focal_35mm"], doc["size"])
-    return float(params.unknown_field_of_view)
+        return horizontal_fov(doc["focal_35mm"], doc["size"]), "recorded"
+    room = _room_field(doc, frames)
+    if room is not None:
+        return room, "room"
+    return float(params.unknown_field_of_view), "default"
+
+
+def _room_field(doc, frames):
+    """The field of view the room's edges pin, or None (footage not there, or not pinned)."""
+    video, size = doc.get("video"), doc.get("size")
+    if not video or not size or frames is None or not pathlib.Path(video).exists():
+        return None
+    plate = room_plate(video, *frames)
+    if plate is None or tuple(plate.shape[1::-1]) != tuple(size):
+        return None
+    lens = room_lens(plate)
+    return None if lens is None else lens.hfov_deg
 
 
 def _track_rows(segment, track):
@@ -162,13 +187,15 @@ def follow_performer(doc, segments, clip_for=library_clip, first_frame=0, params
         raise InputError(f"nothing to key: the capture ends at frame {doc['frame_count'] - 1}, "
                          f"before its start {first_frame}")
     camera, path, spread, centre, note = None, None, None, None, "the capture has no person track"
+    lens = ""
     if doc.get("track") and doc.get("size"):
         track = PersonTrack.from_json(doc["track"])
         spread = _rows(track.spread, track, first_frame, n)
+        hfov, lens = field_of_view(doc, params, (track.first, track.first + track.n_frames - 1))
         try:
             camera = fit_footage_camera(
                 track, doc["size"], upright_frames(segments, track), _prior_elevation(segments),
-                person_height=params.person_height, hfov_deg=field_of_view(doc, params),
+                person_height=params.person_height, hfov_deg=hfov,
                 camera_height=params.camera_height or None, pitch_deg=params.camera_pitch,
                 groups=segment_groups(segments, track))
         except InputError as exc:
@@ -185,4 +212,4 @@ def follow_performer(doc, segments, clip_for=library_clip, first_frame=0, params
         centre = np.full(n, np.nan)
     performance = bake_performance(segments, n, fps, first_frame, clip_for, path, spread,
                                    centre=centre)
-    return FollowedPerformance(performance, camera, note)
+    return FollowedPerformance(performance, camera, note, lens if camera is not None else "")
