@@ -3,7 +3,7 @@
 ``python -m tools.demo_footage OUT.avi`` renders the bundled avatar (heavy
 body) walking a curve, turning, falling and lying still, along a known floor
 path, filmed from a camera off the ring (2.2 m high, 18° down, 62° wide) over
-a textured room (:func:`tools.performer_footage.render_take`); the clean plate
+a box room turned 35° (:func:`tools.performer_footage.render_take`); the clean plate
 goes beside it as ``OUT.plate.png`` and the script as ``OUT.truth.json``.
 
 ``python -m tools.demo_footage --score CAPTURE.json OUT.truth.json`` keys the
@@ -23,6 +23,7 @@ from tools.package_alias import load_package
 CAMERA = {"size": (320, 240), "height": 2.2, "tilt": 18.0, "fov": 62.0}
 START = (-1.8, 6.2)
 FPS = 30.0
+ROOM_TURN = 35.0   # degrees the box room is turned about the vertical (tools.box_room)
 
 
 def _steps():
@@ -43,7 +44,7 @@ def _camera():
 def render(out):
     from tools.performer_footage import render_take
 
-    truth = render_take(_steps(), _camera(), out, FPS, START, seed=1)
+    truth = render_take(_steps(), _camera(), out, FPS, START, seed=1, room_turn=ROOM_TURN)
     out.with_suffix(".truth.json").write_text(json.dumps({"camera": CAMERA, "start": START,
                                                           "fps": FPS}))
     print(f"wrote {out}: {truth['frames']} frames; "
@@ -64,13 +65,13 @@ def score(capture, truth_path):
              "performance": bake_performance(script, path.shape[0], FPS, path=path)}
     print("segments:  " + ", ".join(f"{s.motion} {s.start_frame}-{s.end_frame}" for s in segments))
     print("scripted:  " + ", ".join(f"{s.motion} {s.start_frame}-{s.end_frame}" for s in script))
-    for label, params in (("default lens", FollowParams()),
+    for label, params in (("lens not given", FollowParams()),
                           ("true lens", FollowParams(field_of_view=CAMERA["fov"]))):
         r = score_take(truth, doc, segments, FPS, params)
         cam = r["camera"]
         fall = "missed" if r["fall_missing"] else "without its hips coming down" \
             if r["fall_onset"] is None else f"{r['fall_onset']:+d} frames"
-        print(f"{label:<13} camera {cam.height:.2f} m / {cam.pitch_deg:.1f}° "
+        print(f"{label:<14} camera {cam.height:.2f} m / {cam.pitch_deg:.1f}° "
               f"(true {CAMERA['height']} m / {CAMERA['tilt']}°); hips' path off {r['path_median']:.2f} m "
               f"(median, {r['path_share']:.1%} of the distance); speed {r['speed']:.2f}×, cadence "
               f"{r['cadence']:.2f}× of the truth; facing off {r['facing']:.1f}°; fall keyed {fall}; "
