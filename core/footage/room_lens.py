@@ -126,11 +126,29 @@ def room_lens(image, edges=None, seed=0):
     at_end = min(abs(fields[0] - FIELDS[0]), abs(fields[0] - FIELDS[-1])) < 1.5 * (FIELDS[1] - FIELDS[0])
     if spread > MAX_SPREAD or at_end:
         return None
-    fine = _best_on_grid(seg, (w, h), fields[0] + np.linspace(-2, 2, 17) * FINE_FIELD,
-                         pitches[0] + np.radians(np.linspace(-1.5, 1.5, 7)),
-                         turns[0] + np.radians(np.linspace(-3, 3, 13)), weights[:1])
-    return RoomLens(float(np.degrees(2 * np.arctan(np.exp(fine[0][0])))),
-                    float(np.degrees(fine[1][0])), spread, int(n))
+    field, pitch = _refined(seg, (w, h), (fields[0], pitches[0], turns[0]))
+    return RoomLens(float(np.degrees(2 * np.arctan(np.exp(field)))), float(np.degrees(pitch)),
+                    spread, int(n))
+
+
+def _refined(seg, size, start, rounds=12, shrinks=3):
+    """(log tan half-field, pitch) of the best camera near ``start`` (a coarse grid's
+    best): a finer grid about it, moved to its best until that is inside the grid (a
+    ridge between the focal length and the pitch can lead away from the coarse point),
+    then halved, ``shrinks`` times."""
+    point = np.array(start, dtype=np.float64)
+    span = np.array([2 * FINE_FIELD, np.radians(1.5), np.radians(3.0)])
+    steps = np.linspace(-1.0, 1.0, 9)
+    for _ in range(rounds):
+        best = np.array([v[0] for v in _best_on_grid(
+            seg, size, *(point[:, None] + span[:, None] * steps), np.ones((1, seg.shape[0])))])
+        inside = np.all(np.abs(best - point) < span - 1e-12)
+        point = best
+        if inside:
+            if shrinks == 0:
+                break
+            span, shrinks = span / 2.0, shrinks - 1
+    return point[0], point[1]
 
 
 def _best_on_grid(seg, size, fields, pitches, turns, weights, chunk=4096):
