@@ -131,8 +131,8 @@ def add_capture(sub):
                         "matched camera")
     c.add_argument("--fov", type=cli_args.number_or("footage"), default="footage", metavar="DEG",
                    help="horizontal field of view of the footage's camera, or 'footage': the lens "
-                        "the file records (phones write it), else "
-                        f"{follow.unknown_field_of_view:g}° (an unknown camera)")
+                        "the file records (phones write it), else the one the room's straight "
+                        f"edges pin, else {follow.unknown_field_of_view:g}° (an unknown camera)")
     c.add_argument("--camera-height", type=float, default=follow.camera_height, metavar="M",
                    help="height of the footage's camera above the floor (0: from the person's "
                         "height)")

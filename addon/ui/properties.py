@@ -174,7 +174,8 @@ class EIGENMOTION_PG_capture(bpy.types.PropertyGroup):
     use_field_of_view: BoolProperty(
         name="Set Field of View", default=False,
         description="Give the camera's field of view instead of the lens the footage records "
-                    "(else that of an unknown phone, webcam or CCTV camera)")
+                    "(else the one the room's straight edges pin, else that of an unknown phone, "
+                    "webcam or CCTV camera)")
     field_of_view: FloatProperty(
         name="Field of View", default=_FOLLOW.unknown_field_of_view, min=1.0, max=170.0,
         description="Horizontal field of view of the footage's camera (deg)")
