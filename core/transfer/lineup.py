@@ -24,10 +24,14 @@ covering the head) keeps the segment's start.
 import numpy as np
 
 from ..avatar import rig
+from ..params import CaptureParams
 
 __all__ = ["ALIGN_SECONDS", "clip_centre_height", "clip_onset", "lined_up_start"]
 
-ALIGN_SECONDS = 1.0   # how far from its segment's start a one-shot clip may be moved
+# How far from its segment's start a one-shot clip may be moved: capture scores a one-shot
+# motion from ``onset_fraction`` into each window on, so its segment can start as far as
+# the rest of the longest window from where the motion began (0.75 x 2.8 = 2.1 s).
+ALIGN_SECONDS = (1.0 - CaptureParams.onset_fraction) * max(CaptureParams.window_seconds)
 MIN_CHANGE = 0.2      # a clip whose centre moves by less than this share stays put
 MIN_SEEN = 0.5        # share of the compared frames in which the figure must be measured
 HOLD_SECONDS = 0.5    # the clip's final pose compared over this much longer (it is held)
