@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
+from eigenmotion.core.errors import InputError
 from eigenmotion.core.footage.capture import Segment
 from eigenmotion.core.footage.room_lens import room_lens, room_plate
 from eigenmotion.core.transfer.performer import follow_performer
@@ -49,6 +50,14 @@ def test_a_picture_without_straight_edges_says_nothing():
     texture = cv2.GaussianBlur(rng.integers(60, 200, (480, 640, 3)).astype(np.uint8), (0, 0), 3)
     assert room_lens(texture) is None
     assert room_lens(np.full((240, 320, 3), 128, np.uint8)) is None
+
+
+@pytest.mark.parametrize("picture", [np.zeros((240, 320, 3), np.float32), np.zeros((240, 320, 4), np.uint8),
+                                     np.zeros(320, np.uint8)])
+def test_a_picture_that_is_not_one_is_refused_by_name(picture):
+    with pytest.raises(InputError, match=r"the room must be an \(h, w\) or \(h, w, 3\) uint8 picture, "
+                                         r"got shape"):
+        room_lens(picture)
 
 
 def _room_video(path, camera, turn, n=20):

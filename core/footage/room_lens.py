@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from ..errors import InputError
 from .video import open_footage, sample_frames
 
 __all__ = ["RoomLens", "room_lens", "room_plate", "edges_of"]
@@ -107,6 +108,10 @@ def room_lens(image, edges=None, seed=0):
     -------
     RoomLens or None
     """
+    image = np.asarray(image)
+    if image.dtype != np.uint8 or image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] != 3):
+        raise InputError(f"the room must be an (h, w) or (h, w, 3) uint8 picture, got shape "
+                         f"{image.shape} {image.dtype}")
     h, w = image.shape[:2]
     seg = edges_of(image) if edges is None else np.asarray(edges, dtype=np.float64)
     if seg.shape[0] < 8:
