@@ -552,3 +552,10 @@ def test_rekeying_after_the_footage_moved_matches_the_camera_without_its_backgro
     camera = bpy.context.scene.camera
     assert report["camera"] is not None and camera.name == "EM_footage"
     assert len(camera.data.background_images) == 0 and "EM_footage" not in bpy.data.movieclips
+
+
+def test_a_skeleton_whose_bone_comes_before_its_parent_is_refused():
+    from eigenmotion.core.transfer.avatar_to_character import TargetSkeleton
+
+    with pytest.raises(InputError, match="bones must come after their parents; 'child' does not"):
+        TargetSkeleton(("child", "root"), (1, -1), np.zeros((2, 3)))

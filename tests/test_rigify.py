@@ -34,3 +34,24 @@ def test_a_rigify_characters_own_soles_stay_on_the_floor(blend):
     # A foot is on the floor in every frame of a walk, within 2 cm, and never through it.
     assert np.abs(np.array(lowest) - floor).max() < 0.02
     assert np.linalg.norm(travel[-1][:2] - travel[0][:2]) > 1.0     # the character walks
+
+
+def test_every_rigify_bone_comes_after_the_bone_it_moves_with(blend):
+    # Rigify's finger ORG- bones hang from the one before, which its DEF- bone copies
+    # whole, and Blender lists that DEF- bone after them: posed in Blender's order, they
+    # would read a joint not yet worked out (target_joints fills them in index order).
+    from eigenmotion.addon.services.keying import target_skeleton
+    from eigenmotion.core.transfer.avatar_to_character import TARGET_MAPS
+    from tools.rigify_character import rigify_character
+
+    rig, _ = rigify_character()
+    blender_order = [b.name for b in rig.data.bones]
+    assert blender_order.index("DEF-f_index.01.L") > blender_order.index("ORG-f_index.02.L")
+    skeleton = target_skeleton(rig, TARGET_MAPS["rigify"])[0]
+    assert sorted(skeleton.names) == sorted(blender_order)
+    assert all(p < i for i, p in enumerate(skeleton.parents))
+    finger = skeleton.names.index("ORG-f_index.02.L")
+    assert skeleton.names[skeleton.parents[finger]] == "DEF-f_index.01.L"
+    # The soles are indexed in the same order: each is a foot or toe bone.
+    assert {skeleton.names[i] for i, _ in skeleton.soles} <= {
+        TARGET_MAPS["rigify"][k] for k in ("Foot.L", "Foot.R", "Toes.L", "Toes.R")}

@@ -32,10 +32,12 @@ def _deformed_meshes(arm):
             and any(m.type == "ARMATURE" and m.object == arm for m in o.modifiers)]
 
 
-def sole_points(arm, bone_names):
+def sole_points(arm, bone_names, order=None):
     """((bone index, rest points (k, 3)), ...): the lowest skin each of ``bone_names`` moves
-    (vertices weighted at least 0.5 to it, within :data:`SOLE_BAND` of its lowest), world."""
-    order = {b.name: i for i, b in enumerate(arm.data.bones)}
+    (vertices weighted at least 0.5 to it, within :data:`SOLE_BAND` of its lowest), world.
+    Indices are into ``order`` (bone name → index; default the armature's own order)."""
+    if order is None:
+        order = {b.name: i for i, b in enumerate(arm.data.bones)}
     found = {}
     for obj in _deformed_meshes(arm):
         groups = {g.index: g.name for g in obj.vertex_groups if g.name in bone_names}
@@ -84,6 +86,29 @@ def _copied_by(arm):
     return out
 
 
+def _parent_first(bones, moves_as):
+    """``bones`` reordered so that each comes after the bone it moves with: its parent, or
+    the deform bone that copies its parent whole (``moves_as``), which Blender's own order
+    (parents first) can put after it (Rigify's ``ORG-f_index.02.L`` hangs from
+    ``ORG-f_index.01.L``, which ``DEF-f_index.01.L``, listed later, copies). Otherwise in
+    Blender's order."""
+    by_name = {b.name: b for b in bones}
+    placed, out = set(), []
+    for bone in bones:
+        chain, name = [], bone.name
+        while name is not None and name not in placed:
+            if name in chain:
+                raise InputError(f"bone {name!r} moves with a bone that hangs from it "
+                                 f"(through copy-transforms constraints): it cannot be keyed")
+            chain.append(name)
+            parent = by_name[name].parent
+            name = moves_as.get(parent.name, parent.name) if parent else None
+        for name in reversed(chain):
+            placed.add(name)
+            out.append(by_name[name])
+    return out
+
+
 def target_skeleton(arm, mapping=None):
     """(TargetSkeleton, world rotation Q (3, 3), world scale) of an armature's rest pose;
     with a bone ``mapping``, the soles of its mapped feet and toes from the skin."""
@@ -92,14 +117,14 @@ def target_skeleton(arm, mapping=None):
     world = np.array(arm.matrix_world)
     m3 = world[:3, :3]
     scale = float(np.cbrt(abs(np.linalg.det(m3)))) or 1.0
-    bones = list(arm.data.bones)
+    moves_as = _copied_by(arm)
+    bones = _parent_first(list(arm.data.bones), moves_as)
     order = {b.name: i for i, b in enumerate(bones)}
     heads = np.array([world[:3, :3] @ np.array(b.head_local) + world[:3, 3] for b in bones])
-    moves_as = _copied_by(arm)
     parents = tuple(order[moves_as.get(b.parent.name, b.parent.name)] if b.parent else -1
                     for b in bones)
     feet = {mapping[k] for k in ("Foot.L", "Foot.R", "Toes.L", "Toes.R") if k in (mapping or {})}
-    soles = sole_points(arm, feet) if feet else ()
+    soles = sole_points(arm, feet, order) if feet else ()
     return (TargetSkeleton(tuple(b.name for b in bones), parents, heads, soles), m3 / scale,
             scale)
 

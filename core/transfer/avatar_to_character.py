@@ -112,6 +112,12 @@ class TargetSkeleton:
     heads: np.ndarray
     soles: tuple = ()   # (bone index, rest points (k, 3)): the lowest skin of each foot bone
 
+    def __post_init__(self):
+        # Joints are posed parent before child (target_joints fills them in index order).
+        late = [n for i, (n, p) in enumerate(zip(self.names, self.parents)) if p >= i]
+        if late:
+            raise InputError(f"bones must come after their parents; {late[0]!r} does not")
+
     @property
     def floor_height(self):
         """World height of the floor the character stands on at rest: its lowest sole
