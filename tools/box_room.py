@@ -12,6 +12,8 @@ the room's own geometry puts them.
 
 import numpy as np
 
+from eigenmotion.core.rotations import yaw_rotation
+
 __all__ = ["box_room"]
 
 TILE = 0.5   # metres
@@ -21,14 +23,8 @@ def box_room(camera, turn=25.0, extent=(-4.0, 4.0, -1.5, 9.0, 0.0, 3.3), seed=0)
     """(h, w, 3) uint8 picture of the room through ``camera`` (the camera must stand inside)."""
     w, h = camera.size
     xs, ys = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
-    local = np.stack([(xs - w / 2) / camera.focal_px, (h / 2 - ys) / camera.focal_px,
-                      -np.ones_like(xs)], -1)
-    p = np.radians(camera.pitch_deg)
-    c, s = np.cos(p), np.sin(p)
-    to_world = np.array([[1.0, 0.0, 0.0], [0.0, s, -c], [0.0, c, s]])   # columns: camera axes
-    t = np.radians(turn)
-    to_room = np.array([[np.cos(t), np.sin(t), 0.0], [-np.sin(t), np.cos(t), 0.0], [0, 0, 1.0]])
-    d = local @ (to_room @ to_world).T
+    rays = camera.rays(np.stack([xs.ravel(), ys.ravel()], axis=1))
+    d = (rays @ yaw_rotation(-np.radians(turn)).T).reshape(h, w, 3)     # in the room's axes
     origin = np.array([0.0, 0.0, camera.height])
     lo, hi = np.array(extent[0::2]), np.array(extent[1::2])
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -23,11 +23,17 @@ import numpy as np
 from ..errors import InputError
 from .extractor import MOVING_SHARE, SilhouetteExtractor, differs
 
-__all__ = ["RunningPlate", "PersonDetector", "repair_plate"]
+__all__ = ["RunningPlate", "PersonDetector", "repair_plate", "median_plate"]
 
 # A person fills about a third of the detector's box; a box this much covered by the
 # silhouette is someone the plate already sees (the usual case: they walked in).
 SEEN_SHARE = 0.25
+
+
+def median_plate(frames):
+    """The per-pixel median (h, w, 3) uint8 of same-sized BGR ``frames``: the background
+    where a moving person covers each pixel in under half of them."""
+    return np.median(np.stack(list(frames)), axis=0).astype(np.uint8)
 
 
 class RunningPlate:
@@ -59,7 +65,7 @@ class RunningPlate:
         frames = list(frames)
         if not frames:
             raise InputError("no frames to start the background from")
-        self.plate = np.median(np.stack(frames), axis=0).astype(np.uint8)
+        self.plate = median_plate(frames)
 
     def update(self, index, frame, hold=None):
         """Move the plate towards ``frame`` at sampling instants, except where ``hold``

@@ -30,6 +30,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
+from .background import median_plate
 from .video import open_footage, sample_frames
 
 __all__ = ["RoomLens", "room_lens", "room_plate", "edges_of"]
@@ -76,7 +77,7 @@ def room_plate(path, start=0, end=None, n=PLATE_FRAMES):
     if end is None:
         end = open_footage(path).frame_count - 1
     frames = sample_frames(path, start, end, n)
-    return np.median(np.stack(frames), axis=0).astype(np.uint8) if frames else None
+    return median_plate(frames) if frames else None
 
 
 def edges_of(image):
@@ -92,15 +93,13 @@ def edges_of(image):
     return seg[keep]
 
 
-def room_lens(image, edges=None, seed=0):
+def room_lens(image, seed=0):
     """Fit the focal length to a room's edges; None where they do not pin it.
 
     Parameters
     ----------
     image : ndarray, shape (h, w) or (h, w, 3), uint8
         The room (a plate: :func:`room_plate`).
-    edges : ndarray, shape (n, 4), optional
-        Edges already found (:func:`edges_of`).
     seed : int
         Of the random halves.
 
@@ -113,7 +112,7 @@ def room_lens(image, edges=None, seed=0):
         raise InputError(f"the room must be an (h, w) or (h, w, 3) uint8 picture, got shape "
                          f"{image.shape} {image.dtype}")
     h, w = image.shape[:2]
-    seg = edges_of(image) if edges is None else np.asarray(edges, dtype=np.float64)
+    seg = edges_of(image)
     if seg.shape[0] < 8:
         return None
     # On the edges and on random halves of them, over the whole grid: how well the

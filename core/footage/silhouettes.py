@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from .background import PersonDetector, RunningPlate, repair_plate
+from .background import PersonDetector, RunningPlate, median_plate, repair_plate
 from .extractor import MIN_AREA, SilhouetteExtractor
 from .video import iter_frames, open_footage, sample_frames, to_width
 
@@ -215,7 +215,7 @@ def _person_height(samples, plate=None, min_area=MIN_AREA, n=PROBE_FRAMES):
     """Median height (pixels) of the person's silhouette in ``n`` of ``samples`` against
     ``plate`` (default: their median), or 0 when none shows one."""
     if plate is None:
-        plate = np.median(np.stack(samples), axis=0).astype(np.uint8)
+        plate = median_plate(samples)
     gauge = _HeightGauge(plate, min_area)
     for sample in samples[::max(1, len(samples) // n)][:n]:
         gauge.add(sample)

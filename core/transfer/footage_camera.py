@@ -105,10 +105,14 @@ class FootageCamera:
         return _predicted_tops(np.asarray(pixels, dtype=np.float64), self.size, self.focal_px,
                                np.radians(self.pitch_deg), [self.height], self.person_height)[0]
 
+    def rays(self, pixels):
+        """World directions (n, 3) from the camera through pixels (n, 2) (x right, y down)."""
+        return _directions(np.asarray(pixels, dtype=np.float64), self.size, self.focal_px,
+                           np.radians(self.pitch_deg))
+
     def floor_points(self, pixels):
         """Pixels (n, 2) → floor points (n, 2) (x, y in metres); NaN at or above the horizon."""
-        d = _directions(np.asarray(pixels, dtype=np.float64), self.size, self.focal_px,
-                        np.radians(self.pitch_deg))
+        d = self.rays(pixels)
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.where(d[:, 2] < 0, self.height / -d[:, 2], np.nan)
         return d[:, :2] * t[:, None]
