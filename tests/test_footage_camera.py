@@ -127,3 +127,19 @@ def test_track_geometry_and_json_round_trip():
         PersonTrack.from_json({**track.to_json(), "top": [0.1]})
     with pytest.raises(InputError, match="the capture's person track is malformed"):
         PersonTrack.from_json({"first_frame": 0})
+
+
+def test_pitched_axes_look_along_y_tilted_down_and_agree_with_look_at():
+    """The one camera-axes convention (``pitched_axes``) is Blender's: a camera at the
+    origin pitched down 20° looks where ``look_at`` of a point ahead and below does."""
+    from eigenmotion.core.render.camera import look_at, pitched_axes
+
+    pitch = np.radians(20.0)
+    axes = pitched_axes(pitch)
+    forward = -axes[:, 2]
+    assert np.allclose(forward, [0.0, np.cos(pitch), -np.sin(pitch)])
+    target = np.array([0.0, np.cos(pitch), -np.sin(pitch)])
+    assert np.allclose(axes, look_at(np.zeros(3), target)[:3, :3])
+    assert np.allclose(axes @ axes.T, np.eye(3))
+    many = pitched_axes(np.radians([0.0, 20.0, 45.0]))
+    assert many.shape == (3, 3, 3) and np.allclose(many[1], axes)

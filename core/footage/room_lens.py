@@ -30,6 +30,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
+from ..render.camera import pitched_axes
 from .background import median_plate
 from .video import open_footage, sample_frames
 
@@ -210,15 +211,12 @@ def _vanishing_points(focal, pitch, turn, size):
     directions of each hypothesis (focal, pitch, turn: (k,) each), for a level camera
     pitched down by ``pitch`` (radians) whose room is turned by ``turn`` about the vertical."""
     w, h = size
-    c, s = np.cos(pitch), np.sin(pitch)
     ct, st = np.cos(turn), np.sin(turn)
     zero = np.zeros_like(turn)
     # Room directions in world axes (x right, y forward, z up), one row each.
     world = np.stack([np.stack([zero, zero, zero + 1.0], -1), np.stack([ct, st, zero], -1),
                       np.stack([-st, ct, zero], -1)], 1)                       # (k, 3, 3)
-    # To camera axes (x right, y up, z backwards) of a view pitched down by ``pitch``.
-    cam_x = world[..., 0]
-    cam_y = s[:, None] * world[..., 1] + c[:, None] * world[..., 2]
-    back = -c[:, None] * world[..., 1] + s[:, None] * world[..., 2]
+    local = world @ pitched_axes(pitch)        # camera axes: x right, y up, z backwards
+    cam_x, cam_y, back = local[..., 0], local[..., 1], local[..., 2]
     f = focal[:, None]
     return np.stack([w / 2.0 * -back + f * cam_x, h / 2.0 * -back - f * cam_y, -back], -1)

@@ -124,6 +124,23 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)):
     return m
 
 
+def pitched_axes(pitch):
+    """Camera-to-world rotation of a level camera looking along +y, pitched down by
+    ``pitch`` (radians): (3, 3), or (k, 3, 3) for ``pitch`` of shape (k,).
+
+    The one home of the footage camera's convention (world x right, y forward, z up;
+    camera x right, y up, z backwards, as Blender's cameras): its columns are the
+    camera's axes in world coordinates, so ``world = axes @ local`` and
+    ``local = world @ axes`` for row vectors.
+    """
+    pitch = np.asarray(pitch, dtype=np.float64)
+    c, s = np.cos(pitch), np.sin(pitch)
+    zero, one = np.zeros_like(c), np.ones_like(c)
+    # Columns: right (1, 0, 0), up (0, s, c), backwards (0, -c, s).
+    return np.stack([np.stack([one, zero, zero], -1), np.stack([zero, s, -c], -1),
+                     np.stack([zero, c, s], -1)], -2)
+
+
 def ring_poses(target, distance, n_azimuths=12, elevations=(0.0, 30.0)):
     """Camera poses at equal angles and distance around ``target``.
 

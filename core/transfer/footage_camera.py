@@ -41,7 +41,7 @@ import numpy as np
 from ..errors import InputError
 from ..footage.track import CONTACT_SHARE, HEAD_SHARE
 from ..params import FollowParams
-from ..render.camera import PinholeCamera
+from ..render.camera import PinholeCamera, pitched_axes
 
 __all__ = ["FootageCamera", "fit_footage_camera"]
 
@@ -94,7 +94,7 @@ class FootageCamera:
     def pinhole(self):
         """The same camera as a Blender-convention :class:`~..render.camera.PinholeCamera`."""
         m = np.eye(4)
-        m[:3, :3] = _camera_axes(np.radians(self.pitch_deg))
+        m[:3, :3] = pitched_axes(np.radians(self.pitch_deg))
         m[2, 3] = self.height
         return PinholeCamera(m, self.lens_mm, SENSOR_MM, SENSOR_MM * self.size[1] / self.size[0],
                              "HORIZONTAL", tuple(int(v) for v in self.size))
@@ -118,20 +118,13 @@ class FootageCamera:
         return d[:, :2] * t[:, None]
 
 
-def _camera_axes(pitch):
-    """Camera-to-world rotation (3, 3): local -z looks along +y tilted down by ``pitch``."""
-    c, s = np.cos(pitch), np.sin(pitch)
-    forward, up = np.array([0.0, c, -s]), np.array([0.0, s, c])
-    return np.stack([np.array([1.0, 0.0, 0.0]), up, -forward], axis=1)
-
-
 def _directions(pixels, size, focal, pitch):
     """World ray directions (n, 3) of pixels (x right, y down) from the camera."""
     w, h = size
     x = (pixels[:, 0] - w / 2.0) / focal
     y = (h / 2.0 - pixels[:, 1]) / focal
     local = np.stack([x, y, -np.ones_like(x)], axis=1)
-    return local @ _camera_axes(pitch).T
+    return local @ pitched_axes(pitch).T
 
 
 def _predicted_tops(contact, size, focal, pitch, heights, person_height):
@@ -150,7 +143,7 @@ def _predicted_tops(contact, size, focal, pitch, heights, person_height):
     head = np.concatenate([h * reach[None] + toe[None],
                            np.broadcast_to(person_height - h, h.shape[:1] + (reach.shape[0], 1))],
                           axis=2)                                   # from the camera, world axes
-    local = head @ _camera_axes(pitch)                              # camera axes
+    local = head @ pitched_axes(pitch)                              # camera axes
     with np.errstate(divide="ignore", invalid="ignore"):
         rows = size[1] / 2.0 - focal * local[..., 1] / -local[..., 2]
     return np.where(local[..., 2] < 0, rows, np.nan)
