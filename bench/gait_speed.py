@@ -1,8 +1,10 @@
 """How fast the walk and run segments move on the floor (a study for issue 15).
 
 For every ``walk`` or ``run`` segment capture answers, the person's speed on the floor.
-It is read through the camera that keying fits, with the default lens. The speed is the
-median distance covered over 1 s spans whose ends both have the feet in view. The study
+It is read through the camera that keying fits, with the lens keying chooses (the
+room's edges where they pin one, else the default). The speed is the
+median distance covered over 1 s spans whose ends both have the feet on the floor
+(:func:`~eigenmotion.core.transfer.observed.on_floor`). The study
 asks whether the gait's Froude number could tell a walk from a run; the answer is in
 ``docs/benchmarks.md``. Runs on Le2i (both rooms) or the cached renders of
 ``bench/capture_rendered`` (with their plates).
@@ -37,8 +39,7 @@ def segment_speeds(doc, segments):
     if camera is None:
         return [(s.motion, s.start_frame, s.end_frame, None) for s in gaits]
     fps, track = float(doc["fps"]), PersonTrack.from_json(doc["track"])
-    seen = np.isfinite(camera.floor_points(track.contact * camera.size[0])).all(axis=1)
-    seen &= track.contact[:, 1] < track.aspect - 1e-4          # the feet in the picture
+    seen = observed.on_floor(camera, track)
     path, span = observed.floor_path(camera, track, fps), int(round(fps))
     out = []
     for s in gaits:

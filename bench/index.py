@@ -32,7 +32,7 @@ from . import index_data
 RECALL = 0.99
 
 
-def _timed(fn):
+def timed(fn):
     t0 = time.perf_counter()
     out = fn()
     return out, time.perf_counter() - t0
@@ -43,9 +43,9 @@ def _recall(ids, truth):
 
 
 def numpy_rows(points, queries, n_single, k):
-    single = [_timed(lambda q=q: brute_force_search(points, q[None], k=k))[1]
+    single = [timed(lambda q=q: brute_force_search(points, q[None], k=k))[1]
               for q in queries[:n_single]]
-    (_, truth), batched = _timed(lambda: brute_force_search(points, queries, k=k))
+    (_, truth), batched = timed(lambda: brute_force_search(points, queries, k=k))
     per_query = float(np.mean(single))
     return truth, per_query, [("numpy, one query at a time", 0.0, per_query, 1.0, points.shape[1] * 4),
                               ("numpy, all queries at once", 0.0, batched / len(queries), 1.0,
@@ -56,26 +56,26 @@ def faiss_row(points, queries, truth, k):
     import faiss
 
     faiss.omp_set_num_threads(1)
-    index, build = _timed(lambda: _faiss_flat(points, faiss))
-    (_, ids), seconds = _timed(lambda: index.search(queries, k))
+    index, build = timed(lambda: faiss_flat(points, faiss))
+    (_, ids), seconds = timed(lambda: index.search(queries, k))
     return ("faiss IndexFlatL2", build, seconds / len(queries), _recall(ids, truth), points.shape[1] * 4)
 
 
-def _faiss_flat(points, faiss):
+def faiss_flat(points, faiss):
     index = faiss.IndexFlatL2(points.shape[1])
     index.add(points)
     return index
 
 
 def our_rows(points, queries, truth, k):
-    index, build = _timed(lambda: _fitted(points))
+    index, build = timed(lambda: _fitted(points))
     per_entry = (index.coords_.nbytes + index.ids_.nbytes + index.keys_.nbytes
                  + index.block_search().nbytes) / len(points)
-    (_, ids), seconds = _timed(lambda: index.search(queries, k=k))
+    (_, ids), seconds = timed(lambda: index.search(queries, k=k))
     rows = [("ours, exact", build, seconds / len(queries), _recall(ids, truth), per_entry)]
     if k == 1:
         for budget in (1, 2, 4, 8, 16, 32, 64, 128, 256, 512):
-            (_, ids), seconds = _timed(lambda b=budget: index.search(
+            (_, ids), seconds = timed(lambda b=budget: index.search(
                 queries, mode="approximate", max_leaves=b))
             if _recall(ids, truth) >= RECALL or budget == 512:
                 rows.append((f"ours, approximate ({budget} ranges)", build, seconds / len(queries),
@@ -99,14 +99,14 @@ def hnsw_row(points, queries, truth):
         index.add_items(points, num_threads=os.cpu_count())
         return index
 
-    index, build_s = _timed(build)
+    index, build_s = timed(build)
     index.set_num_threads(1)
     with tempfile.TemporaryDirectory() as tmp:
         index.save_index(os.path.join(tmp, "hnsw.bin"))
         per_entry = os.path.getsize(os.path.join(tmp, "hnsw.bin")) / len(points)
     for ef in (16, 32, 64, 128, 256, 512, 1024, 2048):
         index.set_ef(ef)
-        (ids, _), seconds = _timed(lambda: index.knn_query(queries, k=1, num_threads=1))
+        (ids, _), seconds = timed(lambda: index.knn_query(queries, k=1, num_threads=1))
         if _recall(ids, truth) >= RECALL or ef == 2048:
             return (f"hnswlib (M 16, ef {ef})", build_s, seconds / len(queries),
                     _recall(ids, truth), per_entry)

@@ -6,17 +6,18 @@ cells whose centres are nearest; all queries are worked in one batch, one matrix
 per cell for the queries that probe it. On the million-entry database of ``bench/index``
 and the capture windows of one Le2i room; one thread (run with
 ``OPENBLAS_NUM_THREADS=1``). Prints where the true nearest entry's cell ranks, and
-recall and milliseconds a query for each ``nprobe`` and for hnswlib.
+recall and milliseconds a query for each ``nprobe`` and for hnswlib (at the smallest
+``ef`` whose recall reaches 0.99, as ``bench/index`` measures it).
 
     python -m bench.index_cells --room Home_02 --cells 4096 --nprobe 96 128 --hnsw
 """
 
 import argparse
-import time
 
 import numpy as np
 
 from bench import index_data
+from bench.index import faiss_flat, hnsw_row, timed
 
 
 def coarse_cells(points, n_cells, seed=0):
@@ -30,9 +31,7 @@ def coarse_cells(points, n_cells, seed=0):
     kmeans = faiss.Kmeans(points.shape[1], n_cells, niter=20, seed=seed, verbose=False)
     kmeans.train(sample)
     centres = kmeans.centroids.astype(np.float32)
-    flat = faiss.IndexFlatL2(points.shape[1])
-    flat.add(centres)
-    return centres, flat.search(points, 1)[1][:, 0]
+    return centres, faiss_flat(centres, faiss).search(points, 1)[1][:, 0]
 
 
 class CellSearch:
@@ -45,10 +44,14 @@ class CellSearch:
         self.starts = np.searchsorted(cells[self.order], np.arange(len(centres) + 1))
         self.sq_norms = np.einsum("ij,ij->i", self.points, self.points)
 
+    def centre_distances(self, queries):
+        """(nq, cells) squared distances to the cell centres, less each query's own norm
+        (which does not change their order)."""
+        return -2 * queries @ self.centres.T + (self.centres ** 2).sum(1)[None]
+
     def search(self, queries, nprobe):
         """The nearest point's id (nq,) of each query among its ``nprobe`` nearest cells."""
-        centre_d = -2 * queries @ self.centres.T + (self.centres ** 2).sum(1)[None]
-        probe = np.argpartition(centre_d, nprobe, axis=1)[:, :nprobe].ravel()
+        probe = np.argpartition(self.centre_distances(queries), nprobe, axis=1)[:, :nprobe].ravel()
         who_all = np.repeat(np.arange(len(queries)), nprobe)
         by_cell = np.argsort(probe, kind="stable")
         probe, who_all = probe[by_cell], who_all[by_cell]
@@ -69,27 +72,6 @@ class CellSearch:
         return best_id
 
 
-def timed(fn):
-    t0 = time.perf_counter()
-    out = fn()
-    return out, time.perf_counter() - t0
-
-
-def hnsw_rows(points, queries, truth, efs):
-    import hnswlib
-
-    index = hnswlib.Index(space="l2", dim=points.shape[1])
-    index.init_index(max_elements=len(points), M=16, ef_construction=200, random_seed=0)
-    _, build = timed(lambda: index.add_items(points, num_threads=2))
-    index.set_num_threads(1)
-    print(f"hnswlib build {build:.0f} s")
-    for ef in efs:
-        index.set_ef(ef)
-        (ids, _), s = timed(lambda: index.knn_query(queries, k=1, num_threads=1))
-        print(f"hnswlib (M 16, ef {ef:3d})  recall {np.mean(ids[:, 0] == truth):.3f}  "
-              f"{s / len(queries) * 1e3:.3f} ms/query")
-
-
 def main(argv=None):
     import faiss
 
@@ -98,30 +80,29 @@ def main(argv=None):
     parser.add_argument("--cells", type=int, default=4096)
     parser.add_argument("--nprobe", type=int, nargs="+", default=[64, 128, 192])
     parser.add_argument("--queries", type=int, default=2000)
-    parser.add_argument("--hnsw", action="store_true", help="also hnswlib at ef 128 and 256")
+    parser.add_argument("--hnsw", action="store_true", help="also hnswlib at recall 0.99")
     args = parser.parse_args(argv)
     db = index_data.large_database()
     points = np.ascontiguousarray(db.index.coords_, dtype=np.float32)
     templates = index_data.le2i_queries(args.room, db)
     pick = np.sort(np.random.default_rng(0).permutation(len(templates))[:args.queries])
     queries = np.ascontiguousarray(db.project(templates[pick]), dtype=np.float32)
-    flat = faiss.IndexFlatL2(points.shape[1])
-    flat.add(points)
-    truth = flat.search(queries, 1)[1][:, 0]
+    truth = faiss_flat(points, faiss).search(queries, 1)[1]
     (centres, cells), seconds = timed(lambda: coarse_cells(points, args.cells))
     print(f"{args.room}: {len(queries)} windows, {len(points)} entries, {args.cells} cells "
           f"(k-means and assignment {seconds:.0f} s)")
-    centre_d = ((queries[:, None, :] - centres[None]) ** 2).sum(-1)
-    rank = (centre_d < centre_d[np.arange(len(queries)), cells[truth]][:, None]).sum(1)
+    cell_search = CellSearch(points, centres, cells)
+    centre_d = cell_search.centre_distances(queries)
+    rank = (centre_d < centre_d[np.arange(len(queries)), cells[truth[:, 0]]][:, None]).sum(1)
     print("true nearest entry's cell rank: median {:.0f}, 90th {:.0f}, 99th {:.0f}".format(
         *np.percentile(rank, [50, 90, 99])))
-    cell_search = CellSearch(points, centres, cells)
     for nprobe in args.nprobe:
         ids, s = timed(lambda n=nprobe: cell_search.search(queries, n))
-        print(f"cells (nprobe {nprobe:4d})      recall {np.mean(ids == truth):.3f}  "
+        print(f"cells (nprobe {nprobe:4d})      recall {np.mean(ids == truth[:, 0]):.3f}  "
               f"{s / len(queries) * 1e3:.3f} ms/query")
-    if args.hnsw:
-        hnsw_rows(points, queries, truth, (128, 256))
+    if args.hnsw:   # at the smallest ef whose recall reaches bench.index's 0.99
+        name, build, seconds, recall, _ = hnsw_row(points, queries, truth)
+        print(f"{name:<26} recall {recall:.3f}  {seconds * 1e3:.3f} ms/query (built in {build:.0f} s)")
 
 
 if __name__ == "__main__":

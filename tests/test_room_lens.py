@@ -97,3 +97,24 @@ def test_keying_takes_the_lens_from_the_room_where_the_file_records_none(tmp_pat
     followed = follow_performer(doc, segs)
     assert followed.lens == "default"
     assert followed.camera.focal_px == pytest.approx(truth.size[0] / 2 / np.tan(np.radians(30.0)))
+
+
+def test_keying_the_same_footage_again_reads_its_room_once(tmp_path, monkeypatch):
+    from eigenmotion.core.transfer import performer
+
+    truth = film_camera(20.0, 2.5, 75.0)
+    _room_video(tmp_path / "room.avi", truth, 30.0, n=100)
+    doc = {"video": str(tmp_path / "room.avi"), "fps": 25.0, "frame_count": 100,
+           "size": list(truth.size), "track": filmed(truth, across_and_away(100)).to_json(),
+           "focal_35mm": None}
+    segs = [Segment("walk", 0, 99, 0.3, 1.0, True, (0.0, 30.0), ())]
+    first = follow_performer(doc, segs)
+    reads, read = [], performer.room_plate
+    monkeypatch.setattr(performer, "room_plate", lambda *a: reads.append(a) or read(*a))
+    again = follow_performer(doc, segs)
+    assert (again.lens, again.camera.focal_px) == (first.lens, first.camera.focal_px) == (
+        "room", pytest.approx(truth.focal_px, rel=0.04))
+    assert reads == []
+    _room_video(tmp_path / "room.avi", truth, 30.0, n=101)    # another file at that path
+    assert follow_performer(doc, segs).lens == "room"
+    assert len(reads) == 1

@@ -13,8 +13,8 @@ import numpy as np
 
 from .footage_camera import UPRIGHT_SHARE
 
-__all__ = ["smoothed", "filled", "floor_path", "centre_height", "velocity", "heading",
-           "step_rate"]
+__all__ = ["smoothed", "filled", "floor_path", "on_floor", "centre_height", "velocity",
+           "heading", "step_rate"]
 
 SMOOTH_SECONDS = 0.25     # the path's smoothing (1 sd): well under a step, over the pixel jitter
 HEADING_SECONDS = 0.5     # the heading's (1 sd): the ground contact hops from foot to foot
@@ -85,13 +85,22 @@ def floor_path(camera, track, fps):
     the person is never seen on the floor.
     """
     points = camera.floor_points(track.contact * camera.size[0])
+    points[~on_floor(camera, track)] = np.nan
+    return filled(smoothed(points, SMOOTH_SECONDS * fps))
+
+
+def on_floor(camera, track):
+    """Whether each frame's ground contact is where the person's feet are (n,) bool.
+
+    Not where the bottom edge of the picture cuts the feet off, and not where the figure
+    is shorter than :data:`~.footage_camera.UPRIGHT_SHARE` of a person standing there
+    (legs hidden behind a table, crouching, lying), nor where the contact is at or
+    above the horizon or nobody is in view.
+    """
     feet_out = track.contact[:, 1] >= track.aspect - 1e-4   # the bottom edge cuts them (JSON rounding)
-    # The contact is where the feet are only if the figure is as tall as a person standing
-    # there: one much shorter has its legs hidden (behind a table) or is not standing.
     with np.errstate(invalid="ignore"):
         tall_enough = _height_shares(camera, track, track.top)[0] >= UPRIGHT_SHARE   # NaN: not
-    points[feet_out | ~tall_enough] = np.nan
-    return filled(smoothed(points, SMOOTH_SECONDS * fps))
+    return ~feet_out & tall_enough
 
 
 def _height_shares(camera, track, *rows):

@@ -7,6 +7,7 @@ measured through it (:mod:`.observed`), and the segments baked along that
 path at the footage's own frame rate (:mod:`.timeline`).
 """
 
+import functools
 import pathlib
 from dataclasses import dataclass
 
@@ -93,8 +94,17 @@ def _room_field(doc, frames):
     video, size = doc.get("video"), doc.get("size")
     if not video or not size or frames is None or not pathlib.Path(video).exists():
         return None
-    plate = room_plate(video, *frames)
-    if plate is None or tuple(plate.shape[1::-1]) != tuple(size):
+    stat = pathlib.Path(video).stat()
+    return _room_field_of(str(video), stat.st_mtime_ns, stat.st_size, tuple(size), *frames)
+
+
+@functools.lru_cache(maxsize=8)
+def _room_field_of(video, mtime_ns, n_bytes, size, first, last):
+    """:func:`_room_field` of one version of a file (its modification time and size are
+    in the key): keying a capture again, onto another rig or with other settings, reads
+    the same room, and its 15 seeks and the fit (about 1-2 s) are not repeated."""
+    plate = room_plate(video, first, last)
+    if plate is None or tuple(plate.shape[1::-1]) != size:
         return None
     lens = room_lens(plate)
     return None if lens is None else lens.hfov_deg
