@@ -8,9 +8,10 @@ eigenspace, as capture projects them — they lie far from every entry, not next
 In one run, on the same queries, one thread each (``OPENBLAS_NUM_THREADS=1``): numpy
 brute force one query at a time and all at once, faiss ``IndexFlatL2``, our exact and
 approximate searches (all queries at once, as capture now searches a clip), and
-hnswlib at the smallest ``ef`` (our approximate: the fewest key ranges) whose recall@1
-reaches 0.99. ``speed×`` is against numpy one query at a time; memory is what the
-index holds per entry beyond nothing (faiss flat: the float32 points).
+hnswlib at the smallest ``ef`` (our approximate: the fewest k-means cells probed) whose
+recall@1 reaches 0.99, both on steps of at most 1.5x. ``speed×`` is against numpy one
+query at a time; memory is what the index holds per entry beyond nothing (faiss flat:
+the float32 points; ours, approximate: also the cell-ordered copy).
 
 Usage: python -m bench.index [--rooms Coffee_room_01 Home_02] [--sizes ...] [--queries 2000]
 """
@@ -30,6 +31,10 @@ from tools.package_alias import ROOT
 from . import index_data
 
 RECALL = 0.99
+# hnswlib's ef and our cells probed, tried in turn until recall reaches RECALL: the same
+# steps for both, none over 1.5x, so neither is shown far past the recall it needs.
+SETTINGS = (8, 12, 16, 24, 32, 48, 64, 96, 128, 160, 192, 224, 256, 320, 384, 512, 768, 1024,
+            1536, 2048)
 
 
 def timed(fn):
@@ -74,19 +79,22 @@ def our_rows(points, queries, truth, k):
     (_, ids), seconds = timed(lambda: index.search(queries, k=k))
     rows = [("ours, exact", build, seconds / len(queries), _recall(ids, truth), per_entry)]
     if k == 1:
-        for budget in (1, 2, 4, 8, 16, 32, 64, 128, 256, 512):
-            (_, ids), seconds = timed(lambda b=budget: index.search(
-                queries, mode="approximate", max_leaves=b))
-            if _recall(ids, truth) >= RECALL or budget == 512:
-                rows.append((f"ours, approximate ({budget} ranges)", build, seconds / len(queries),
-                             _recall(ids, truth), per_entry))
+        cells = index.codebook_.n_cells_
+        per_entry += (index.cells_.nbytes + index.cell_search().nbytes) / len(points)
+        for n_probe in [n for n in SETTINGS if n < cells] + [cells]:
+            (_, ids), seconds = timed(lambda p=n_probe: index.search(
+                queries, mode="approximate", n_probe=p))
+            if _recall(ids, truth) >= RECALL or n_probe == cells:
+                rows.append((f"ours, approx. ({n_probe}/{cells} cells)", build,
+                             seconds / len(queries), _recall(ids, truth), per_entry))
                 break
     return rows
 
 
 def _fitted(points):
-    index = BTreeIndex().fit(points)
-    index.block_search()    # its bounds are part of the build
+    index = BTreeIndex().fit(points)    # with the k-means cells of approximate search
+    index.block_search()    # the exact search's bounds and the cell-ordered copy are
+    index.cell_search()     # part of the build
     return index
 
 
@@ -104,10 +112,10 @@ def hnsw_row(points, queries, truth):
     with tempfile.TemporaryDirectory() as tmp:
         index.save_index(os.path.join(tmp, "hnsw.bin"))
         per_entry = os.path.getsize(os.path.join(tmp, "hnsw.bin")) / len(points)
-    for ef in (16, 32, 64, 128, 256, 512, 1024, 2048):
+    for ef in SETTINGS:
         index.set_ef(ef)
         (ids, _), seconds = timed(lambda: index.knn_query(queries, k=1, num_threads=1))
-        if _recall(ids, truth) >= RECALL or ef == 2048:
+        if _recall(ids, truth) >= RECALL or ef == SETTINGS[-1]:
             return (f"hnswlib (M 16, ef {ef})", build_s, seconds / len(queries),
                     _recall(ids, truth), per_entry)
 

@@ -9,7 +9,8 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["as_float_matrix", "as_float_vector", "as_silhouettes", "check_positive_int"]
+__all__ = ["as_float_matrix", "as_float_vector", "as_silhouettes", "check_motion_thresholds",
+           "check_positive_int"]
 
 
 def _as_array(value, name):
@@ -89,3 +90,17 @@ def check_positive_int(value, name, minimum=1):
     if value < minimum:
         raise InputError(f"{name} must be >= {minimum}, got {value}")
     return int(value)
+
+
+def check_motion_thresholds(values):
+    """Validated {motion id: positive float} (an empty dict for None)."""
+    if values is None:
+        return {}
+    if not isinstance(values, dict):
+        raise InputError(f"motion thresholds must be a mapping of motion to distance, got {values!r}")
+    out = {}
+    for motion, t in values.items():
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not float(t) > 0:
+            raise InputError(f"the threshold of {motion!r} must be a positive distance, got {t!r}")
+        out[str(motion)] = float(t)
+    return out

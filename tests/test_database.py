@@ -130,12 +130,16 @@ def test_a_file_of_schema_2_loads_and_answers_the_same(db, saved, tmp_path, synt
         np.testing.assert_array_equal(back.index.ids_, new.index.ids_)
         np.testing.assert_array_equal(back.index.coords_, new.index.coords_)
         q = back.project(X[:20])
-        for mode in ("exact", "cell"):
+        # The old file has no cells: they are fitted at its first approximate search,
+        # from the same points in the same order, so they are the ones a build stores.
+        for mode in ("exact", "cell", "approximate"):
             for a, b in zip(back.index.search(q, k=3, mode=mode), new.index.search(q, k=3, mode=mode)):
                 np.testing.assert_array_equal(a, b)
-        resaved = back.save(tmp_path / "resaved.sqlite")   # saved again: schema 3
+        np.testing.assert_array_equal(back.index.codebook_.centres_, new.index.codebook_.centres_)
+        resaved = back.save(tmp_path / "resaved.sqlite")   # saved again: this schema
     conn = sqlite3.connect(resaved)
-    assert conn.execute("SELECT value FROM meta WHERE name='schema_version'").fetchone()[0] == "3"
+    assert conn.execute("SELECT value FROM meta WHERE name='schema_version'").fetchone()[0] \
+        == str(SCHEMA_VERSION)
     conn.close()
     with MotionDatabase.load(resaved) as again:
         assert again.entries == tuple(entries)
@@ -196,12 +200,12 @@ def test_bad_files_give_one_clear_error(saved, tmp_path):
     newer = tmp_path / "newer.sqlite"
     newer.write_bytes(data)
     write_other(newer, "UPDATE meta SET value = '99' WHERE name = 'schema_version'")
-    cases["newer.sqlite"] = "schema version 99, but this Eigenmotion reads version 2 or 3; rebuild"
+    cases["newer.sqlite"] = "schema version 99, but this Eigenmotion reads versions 2 to 4; rebuild"
 
     older = tmp_path / "older.sqlite"  # schema 1 kept no templates: cannot be refit, rebuild
     older.write_bytes(data)
     write_other(older, "UPDATE meta SET value = '1' WHERE name = 'schema_version'")
-    cases["older.sqlite"] = "schema version 1, but this Eigenmotion reads version 2 or 3; rebuild"
+    cases["older.sqlite"] = "schema version 1, but this Eigenmotion reads versions 2 to 4; rebuild"
 
     bad_thresholds = tmp_path / "thresholds.sqlite"
     bad_thresholds.write_bytes(data)

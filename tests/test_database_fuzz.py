@@ -126,7 +126,7 @@ CASES = {
     "schema string": (_meta("schema_version", '"2"'),
                       "damaged motion database (its schema version is '2', not a whole number)"),
     "schema newer": (_meta("schema_version", "99"), "schema version 99, but this Eigenmotion "
-                                                    "reads version 2 or 3; rebuild the database"),
+                                                    "reads versions 2 to 4; rebuild the database"),
     "meta not json": (_meta("template", "{oops"), "meta 'template' is not JSON text"),
     "template type": (_meta_json("template", "size", "big"), "template parameters:"),
     "template field": (_meta_json("template", "nonsense", 1),
@@ -159,6 +159,16 @@ CASES = {
     "width zero": (_set_blob("quantiser_width", lambda a: a * 0),
                    "expected 1 to"),
     "mean missing": (_sql("DELETE FROM arrays WHERE name = 'mean'"), "array(s) mean missing"),
+    "cells missing": (_sql("DELETE FROM arrays WHERE name = 'point_cells'"),
+                      "array(s) point_cells missing"),
+    "cell past": (_set_blob("point_cells", lambda a: a + 10 ** 6), "array 'point_cells' names cells"),
+    "cell negative": (_set_blob("point_cells", _at(3, -1)), "array 'point_cells' names cells -1 to"),
+    "cells dtype": (_sql("UPDATE arrays SET dtype = '<f4' WHERE name = 'point_cells'"),
+                    "array 'point_cells' is float32 of shape (112,), expected int32 (112,)"),
+    "centres shape": (_sql("UPDATE arrays SET shape = '[' || (length(data) / 4) || ', 1]' "
+                           "WHERE name = 'cell_centres'"),
+                      "array 'cell_centres' is float32 of shape (32, 1), expected float32 "
+                      "(1 to 112, 32)"),
     "fps nan": (_column("fps", _at(2, np.nan)), "entry 2: entry fps must be a finite number, got nan"),
     "fps zero": (_column("fps", _at(2, 0.0)), "entry 2: entry fps must be positive, got 0.0"),
     "frames reversed": (_column("frame_end", _at(3, 0)),

@@ -84,13 +84,13 @@ def test_approximate_mode_high_recall_and_cell_mode_misses(rng):
     queries = points[rng.choice(20000, 200)] + pca_like(rng, 200, 12) * 0.1
     index = BTreeIndex(leaf_size=64).fit(points)
     _, truth = exact_oracle(points, queries, 1)
-    _, approx = index.search(queries, mode="approximate", max_leaves=8)
+    _, approx = index.search(queries, mode="approximate", n_probe=8)
     _, cell = index.search(queries, mode="cell")
     exact_recall = (index.search(queries)[1][:, 0] == truth[:, 0]).mean()
     assert exact_recall == 1.0
     assert (approx[:, 0] == truth[:, 0]).mean() >= 0.9
     # An unlimited probe budget is the exact search.
-    _, unlimited = index.search(queries, mode="approximate", max_leaves=10**9)
+    _, unlimited = index.search(queries, mode="approximate", n_probe=10**9)
     assert (unlimited[:, 0] == truth[:, 0]).all()
     # The patent's single-cell lookup misses neighbours across section boundaries.
     assert (cell[:, 0] == truth[:, 0]).mean() < 0.9

@@ -37,6 +37,9 @@ def test_merged_shards_are_the_one_machine_build(built, render_footage, tmp_path
         np.testing.assert_array_equal(m.coordinates(), one.coordinates())
         np.testing.assert_array_equal(m.eigenspace.components_, one.eigenspace.components_)
         assert m.threshold == one.threshold and m.motion_thresholds == one.motion_thresholds
+        # The stored cells of approximate search: refitted by the merge as the build fits them.
+        for a, b in zip(m.index.point_cells(), one.index.point_cells()):
+            np.testing.assert_array_equal(getattr(a, "centres_", a), getattr(b, "centres_", b))
     video = tmp_path / "fall.avi"
     render_footage("fall", video, azimuth=40.0)
     plate = cv2.imread(str(video.with_suffix(".plate.png")))

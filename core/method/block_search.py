@@ -18,12 +18,12 @@ distance to every point there passes the k-th distance it has found:
   product a third the size of the full one. It is not thrown away: a query that must
   see the block adds the product over the remaining coordinates to it.
 
-``exact``: each query first takes its ``seed_blocks`` best-bound blocks, which gives
-it a k-th distance; then every block is scanned unless a bound rules it out. No point
-of a skipped block can be nearer than the k-th found, so the answer is brute force's.
-``approximate``: each query sees only its ``budget`` best-bound blocks, with the same
-bounds inside them. Shortlists are ranked by the fast ‖p‖² − 2p·q + ‖q‖² expansion and
-re-ranked in float64, as :func:`~.index.brute_force_search` does.
+Each query first takes its ``seed_blocks`` best-bound blocks, which gives it a k-th
+distance; then every block is scanned unless a bound rules it out. No point of a
+skipped block can be nearer than the k-th found, so the answer is brute force's.
+(Approximate search does not scan key ranges: it probes k-means cells,
+:mod:`.cell_search`.) Shortlists are ranked by the fast ‖p‖² − 2p·q + ‖q‖² expansion
+and re-ranked in float64, as :func:`~.index.brute_force_search` does.
 
 Where the time goes (a million entries, real queries): the two products are most of
 it, so the rest is kept out of their way — the −2 folded into the queries once, queries
@@ -94,22 +94,19 @@ class BlockSearch:
             out[s:s + _BOUND_ROWS] += np.einsum("qbj,qbj->qb", gap, gap)
         return out
 
-    def search(self, queries, k, budget=None, seed_blocks=2):
-        """Squared distances (nq, k) float64 and rows (nq, k) int64 of each query's k nearest.
-
-        ``budget=None`` is exact; an int scans only that many best-bound blocks a query.
-        Missing neighbours (fewer than k points) are ``inf`` and ``-1``.
-        """
+    def search(self, queries, k, seed_blocks=2):
+        """Squared distances (nq, k) float64 and rows (nq, k) int64 of each query's k
+        nearest. Missing neighbours (fewer than k points) are ``inf`` and ``-1``."""
         queries = np.ascontiguousarray(queries, dtype=np.float32)
         dist = np.full((queries.shape[0], k), np.inf)
         rows = np.full((queries.shape[0], k), -1, dtype=np.int64)
         for s in range(0, queries.shape[0], _QUERY_BATCH):
             batch = queries[s:s + _QUERY_BATCH]
             dist[s:s + len(batch)], rows[s:s + len(batch)] = self._search_batch(
-                batch, k, budget, seed_blocks)
+                batch, k, seed_blocks)
         return dist, rows
 
-    def _search_batch(self, queries, k, budget, seed_blocks):
+    def _search_batch(self, queries, k, seed_blocks):
         n_blocks = self.starts.size
         bounds = self.bounds(queries)
         rank = np.empty(bounds.shape, dtype=np.int64)
@@ -117,12 +114,11 @@ class BlockSearch:
                           np.arange(n_blocks)[None, :], axis=1)
         block_order = np.argsort(bounds.min(axis=0), kind="stable")
         best = _Shortlist(queries, min(k + SHORTLIST, self.coords.shape[0]), k)
-        last = n_blocks if budget is None else min(budget, n_blocks)
-        first = min(seed_blocks, last)
+        first = min(seed_blocks, n_blocks)
         self._scan(queries, best, rank < first, block_order)
-        # Every other block of the query's allowance whose bound is under the k-th
-        # distance found (it only shrinks): the points it skips could not enter the answer.
-        self._scan(queries, best, (rank >= first) & (rank < last), block_order, bounds)
+        # Every other block whose bound is under the k-th distance found (it only
+        # shrinks): the points it skips could not enter the answer.
+        self._scan(queries, best, rank >= first, block_order, bounds)
         return best.exact(self.coords, k)
 
     def _scan(self, queries, best, allowed, block_order, bounds=None):

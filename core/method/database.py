@@ -9,7 +9,8 @@ Layout (schema version :data:`SCHEMA_VERSION`)::
                                                      -- a row a leaf; + index on keys
 
 ``arrays`` holds the eigenspace (mean, basis, variances; float32), the
-quantiser (section origins and widths; float64) and every entry's template
+quantiser (section origins and widths; float64), the cells of approximate search
+(centres float32, each entry's cell int32; :mod:`.cells`) and every entry's template
 (float16, ``n_features`` × 2 bytes an entry: 18 KB with the default 48 × 192
 template, 5.8 MB for the default library), kept so that entries can be added
 (footage) or removed and the eigenspace refit over all of them. ``entries``
@@ -35,7 +36,7 @@ import numpy as np
 from ..errors import DatabaseError, InputError
 from ..params import IndexParams
 from ..safe_write import replacing
-from ..validation import as_float_matrix
+from ..validation import as_float_matrix, check_motion_thresholds
 from .database_file import (
     FORMAT_NAME,
     SCHEMA_VERSION,
@@ -46,6 +47,7 @@ from .database_file import (
     meta_field,
     read_arrays,
     read_meta,
+    stored_cells,
     stored_eigenspace,
     stored_entries,
     stored_template,
@@ -99,7 +101,7 @@ class MotionDatabase:
         self.entries = tuple(entries)
         self._columns = None   # (the entries they are of, {name: column}): entry_column
         self.threshold = None if threshold is None else float(threshold)
-        self.motion_thresholds = _motion_thresholds(motion_thresholds)
+        self.motion_thresholds = check_motion_thresholds(motion_thresholds)
         self.path = path
         if templates is not None and not isinstance(templates, TemplateRows):
             templates = TemplateRows.of(np.asarray(templates, dtype=np.float16))
@@ -227,6 +229,9 @@ class MotionDatabase:
 
     def _write(self, conn):
         es, q = self.eigenspace, self.index.quantiser_
+        codebook, cells_in_key_order = self.index.point_cells()
+        cells = np.empty_like(cells_in_key_order)
+        cells[self.index.ids_] = cells_in_key_order
         meta = {
             "format": FORMAT_NAME,
             "schema_version": SCHEMA_VERSION,
@@ -250,6 +255,7 @@ class MotionDatabase:
             "explained_variance": es.explained_variance_,
             "explained_variance_ratio": es.explained_variance_ratio_,
             "quantiser_origin": q.origin_, "quantiser_width": q.width_,
+            "cell_centres": codebook.centres_, "point_cells": cells,
         }
         conn.executemany("INSERT INTO arrays VALUES (?, ?, ?, ?)", [
             (name, a.dtype.str, json.dumps(list(a.shape)), np.ascontiguousarray(a).tobytes())
@@ -310,14 +316,16 @@ class MotionDatabase:
         index = BTreeIndex(n_digits=quantiser.n_digits_, n_sections=quantiser.n_sections_,
                            leaf_size=meta_field(meta, "index.leaf_size", path, int, 1))
         try:
-            index.load(conn, "points", quantiser, eigenspace.n_components_, rows=version == 2)
+            index.load(conn, "points", quantiser, eigenspace.n_components_, rows=version == 2,
+                       cells=stored_cells(arrays, version, len(entries),
+                                          eigenspace.n_components_, path))
         except DatabaseError as exc:
             raise damaged(path, exc) from None
         templates = stored_templates(conn, meta, tables, arrays.get("templates"), len(entries),
                                       template, path)
         check_points(index, len(entries), path, templates, eigenspace.mean_)
         try:
-            motion_thresholds = _motion_thresholds(meta.get("motion_thresholds"))
+            motion_thresholds = check_motion_thresholds(meta.get("motion_thresholds"))
         except InputError as exc:
             raise damaged(path, exc) from None
         threshold = meta_field(meta, "threshold", path, float, optional=True)
@@ -353,20 +361,6 @@ def _as_rows(templates, n_features):
                              f"{n_features}")
         return templates
     return TemplateRows.of(as_float_matrix(templates, "templates", n_features=n_features))
-
-
-def _motion_thresholds(values):
-    """Validated {motion id: positive float} (an empty dict for None)."""
-    if values is None:
-        return {}
-    if not isinstance(values, dict):
-        raise InputError(f"motion thresholds must be a mapping of motion to distance, got {values!r}")
-    out = {}
-    for motion, t in values.items():
-        if isinstance(t, bool) or not isinstance(t, (int, float)) or not float(t) > 0:
-            raise InputError(f"the threshold of {motion!r} must be a positive distance, got {t!r}")
-        out[str(motion)] = float(t)
-    return out
 
 
 def build_database(templates, entries, template=None, n_components=IndexParams.n_components,

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import DatabaseError, InputError
 from ..safe_write import FileKind
+from .cells import CellCodebook
 from .eigenspace import Eigenspace
 from .entry import ENTRY_COLUMNS, entries_of_columns, entries_of_rows
 from .entry_columns import TEXT_COLUMNS, footage_take_count, read_entry_columns, text_values
@@ -28,12 +29,16 @@ from .template_rows import BLOCK_ROWS, TemplateRows
 __all__ = ["FORMAT_NAME", "SCHEMA_VERSION", "READ_VERSIONS", "MOTION_DATABASE", "check_database_file",
            "footage_takes", "damaged", "read_meta", "meta_field", "read_arrays", "check_points",
            "stored_template", "stored_eigenspace", "stored_entries", "stored_templates",
-           "collector_paused"]
+           "stored_cells", "collector_paused"]
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 # Schema 2 kept an SQL row an entry and a point; schema 3 keeps a row an entry column
-# (:mod:`.entry_columns`) and a leaf of points (:mod:`.point_leaves`). Both are read.
-READ_VERSIONS = (2, 3)
+# (:mod:`.entry_columns`) and a leaf of points (:mod:`.point_leaves`); schema 4 adds the
+# cells of approximate search (arrays ``cell_centres`` and ``point_cells``,
+# :mod:`.cells`). All are read; files without cells get them at their first
+# approximate search.
+READ_VERSIONS = (2, 3, 4)
+_CELLS_SINCE = 4
 FORMAT_NAME = "eigenmotion-motion-database"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 
@@ -101,7 +106,7 @@ def footage_takes(path):
 # names the field, never a traceback from deep inside numpy and never a silent wrong
 # answer (NaN coordinates, ids that name no entry, a zero section count).
 
-_ARRAY_DTYPES = {"<f2", "<f4", "<f8"}
+_ARRAY_DTYPES = {"<f2", "<f4", "<f8", "<i4"}
 _BAD = object()
 
 
@@ -126,7 +131,7 @@ def read_meta(conn, path):
         raise damaged(path, f"its schema version is {version!r}, not a whole number")
     if version not in READ_VERSIONS:
         raise DatabaseError(f"{path}: schema version {version}, but this Eigenmotion reads "
-                            f"version {' or '.join(map(str, READ_VERSIONS))}; rebuild the "
+                            f"versions {READ_VERSIONS[0]} to {READ_VERSIONS[-1]}; rebuild the "
                             f"database")
     return meta
 
@@ -273,6 +278,28 @@ def stored_eigenspace(meta, arrays, template, path):
         raise damaged(path, f"quantiser arrays of shapes {origin.shape} and {width.shape}: "
                             f"expected 1 to {k} key digits with positive widths")
     return eigenspace, Quantiser.from_arrays(origin, width, n_sections)
+
+
+def stored_cells(arrays, version, n_entries, n_components, path):
+    """(CellCodebook, cell int32 (n,) of each entry) from checked arrays, or None for a
+    file of a schema before the cells were stored."""
+    if version < _CELLS_SINCE:
+        return None
+    absent = [n for n in ("cell_centres", "point_cells") if n not in arrays]
+    if absent:
+        raise damaged(path, f"array(s) {', '.join(absent)} missing")
+    centres, cells = arrays["cell_centres"], arrays["point_cells"]
+    if centres.dtype != np.float32 or centres.ndim != 2 or not 1 <= len(centres) <= n_entries \
+            or centres.shape[1] != n_components:
+        raise damaged(path, f"array 'cell_centres' is {centres.dtype} of shape {centres.shape}, "
+                            f"expected float32 (1 to {n_entries}, {n_components})")
+    if cells.dtype != np.int32 or cells.shape != (n_entries,):
+        raise damaged(path, f"array 'point_cells' is {cells.dtype} of shape {cells.shape}, "
+                            f"expected int32 ({n_entries},)")
+    if n_entries and not (0 <= cells.min() and cells.max() < len(centres)):
+        raise damaged(path, f"array 'point_cells' names cells {cells.min()} to {cells.max()}, "
+                            f"but {len(centres)} are stored")
+    return CellCodebook.from_centres(centres), cells
 
 
 def stored_entries(conn, path, version=SCHEMA_VERSION):

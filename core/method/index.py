@@ -15,8 +15,11 @@ the order the B-tree stores them in — as key ranges of
 ``leaf_size`` rows, each with a lower bound on the distance from a query to
 anything inside it: all queries of a clip at once, a matrix product per key
 range, and only the ranges whose bound is under the k-th distance found (see
-:mod:`.block_search`) — the same answer as brute force. ``mode="cell"`` is the
-patent's single-cell lookup and goes through SQL.
+:mod:`.block_search`) — the same answer as brute force. ``mode="approximate"``
+probes each query's nearest k-means cells instead (:mod:`.cells`,
+:mod:`.cell_search`): a second quantisation of the coordinates, fitted with the
+index, because key ranges are compact only in the key's leading coordinates.
+``mode="cell"`` is the patent's single-cell lookup and goes through SQL.
 
 An earlier search walked the digit-prefix tree best-first, one query at a time.
 It stopped after a few ranges on queries near stored points but visited most of
@@ -32,12 +35,19 @@ import numpy as np
 from ..errors import InputError, NotFittedError
 from ..validation import as_float_matrix, check_positive_int
 from .block_search import SHORTLIST, BlockSearch, rerank
+from .cell_search import CellSearch
+from .cells import CellCodebook
 from .point_leaves import cell_points, read_point_rows, read_points, write_points
 from .quantiser import Quantiser
 
-__all__ = ["BTreeIndex", "brute_force_search"]
+__all__ = ["BTreeIndex", "brute_force_search", "default_probes"]
 
 _MODES = ("exact", "approximate", "cell")
+
+
+def default_probes(n_cells):
+    """Cells an approximate search probes by default: one in 32, at least 8."""
+    return int(min(n_cells, max(8, -(-n_cells // 32))))
 
 
 def brute_force_search(points, queries, k=1, ids=None):
@@ -96,6 +106,9 @@ class BTreeIndex:
         Leading coordinates whose box bounds a key range, and whose partial
         distance bounds each point (the rest are bounded by their norm); not
         stored, a search setting.
+    n_cells : int or None, default None
+        k-means cells approximate search probes; None: one per 256 points
+        (:func:`~.cells.auto_cells`).
     path : str, default ":memory:"
         SQLite file that holds the B-tree when the index is built on its own
         (it must not exist yet). A :class:`~.database.MotionDatabase` stores
@@ -109,16 +122,20 @@ class BTreeIndex:
         Point ids and keys, in key order.
     coords_ : ndarray of float32, shape (n, d)
         Coordinates in key order.
+    codebook_ : CellCodebook
+        The cells of approximate search (fitted at the first one where the points came
+        from a file without them).
     """
 
     def __init__(self, n_digits=8, n_sections=8, section_width=None, leaf_size=1024,
-                 path=":memory:", n_head=48):
+                 path=":memory:", n_head=48, n_cells=None):
         self.n_digits = n_digits
         self.n_sections = n_sections
         self.section_width = section_width
         self.leaf_size = leaf_size
         self.path = path
         self.n_head = n_head
+        self.n_cells = n_cells
 
     def fit(self, Y, ids=None):
         """Quantise the points, store them in the B-tree and load them for search.
@@ -145,11 +162,15 @@ class BTreeIndex:
         conn = sqlite3.connect(self.path)
         with conn:
             write_points(conn, "points", ids, quantiser.keys(Y), Y, self.leaf_size)
-        return self.load(conn, "points", quantiser, Y.shape[1])
+        self.load(conn, "points", quantiser, Y.shape[1])
+        self.point_cells()   # fitted on the points in key order, as a file without them is
+        return self
 
-    def load(self, conn, table, quantiser, n_dims, rows=False):
+    def load(self, conn, table, quantiser, n_dims, rows=False, cells=None):
         """Attach to points already stored in ``table`` of an open SQLite database: as
-        leaves (:mod:`.point_leaves`), or a row a point (``rows``: files of schema 2)."""
+        leaves (:mod:`.point_leaves`), or a row a point (``rows``: files of schema 2).
+        ``cells``: the stored (codebook, cell of each id 0..n-1), or None where the
+        file has none (fitted at the first approximate search)."""
         self.quantiser_ = quantiser
         self.connection_ = conn
         self.table_, self.point_rows_ = table, bool(rows)
@@ -158,7 +179,10 @@ class BTreeIndex:
         self.n_features_in_ = int(n_dims)
         self.leaf_size_ = check_positive_int(self.leaf_size, "leaf_size")
         check_positive_int(self.n_head, "n_head")
-        self._blocks = None
+        self._stored_cells = cells
+        for fitted in ("codebook_", "cells_"):   # of points this index held before
+            self.__dict__.pop(fitted, None)
+        self._blocks = self._cell_search = None
         return self
 
     def block_search(self):
@@ -168,12 +192,32 @@ class BTreeIndex:
             self._blocks = BlockSearch(self.coords_, self.leaf_size_, self.n_head)
         return self._blocks
 
+    def point_cells(self):
+        """(codebook, cell (n,) int32 of each point in key order), fitted here if the
+        points came without them (a file of schema 3 or older)."""
+        if hasattr(self, "codebook_"):
+            return self.codebook_, self.cells_
+        if self._stored_cells is not None:   # by entry id; the file's ids are checked by now
+            self.codebook_, self.cells_ = self._stored_cells[0], self._stored_cells[1][self.ids_]
+        else:
+            self.codebook_ = CellCodebook(self.n_cells).fit(self.coords_)
+            self.cells_ = self.codebook_.assign(self.coords_)
+        return self.codebook_, self.cells_
+
+    def cell_search(self):
+        """The points held cell by cell (:class:`~.cell_search.CellSearch`), made at the
+        first approximate search."""
+        if self._cell_search is None:
+            codebook, cells = self.point_cells()
+            self._cell_search = CellSearch(self.coords_, cells, codebook.centres_)
+        return self._cell_search
+
     @property
     def ntotal(self):
         """Number of stored points."""
         return int(self.ids_.size) if hasattr(self, "ids_") else 0
 
-    def search(self, queries, k=1, mode="exact", max_leaves=16):
+    def search(self, queries, k=1, mode="exact", n_probe=None):
         """k nearest stored points of each query.
 
         Parameters
@@ -182,10 +226,10 @@ class BTreeIndex:
         k : int, default 1
         mode : {"exact", "approximate", "cell"}, default "exact"
             ``exact`` returns the brute-force answer; ``approximate`` scans
-            only each query's ``max_leaves`` key ranges of lowest bound;
+            only the points of each query's ``n_probe`` nearest k-means cells;
             ``cell`` is the patent's lookup of the query's own cell only.
-        max_leaves : int, default 16
-            Probe budget of ``approximate`` mode.
+        n_probe : int or None, default None
+            Cells ``approximate`` mode probes a query; None: :func:`default_probes`.
 
         Returns
         -------
@@ -199,13 +243,18 @@ class BTreeIndex:
         if mode not in _MODES:
             raise InputError(f"mode must be one of {_MODES}, got {mode!r}")
         k = check_positive_int(k, "k")
-        budget = check_positive_int(max_leaves, "max_leaves") if mode == "approximate" else None
+        if mode == "approximate" and n_probe is not None:
+            n_probe = check_positive_int(n_probe, "n_probe")
         Q = np.atleast_2d(queries) if np.ndim(queries) == 1 else queries
         Q = as_float_matrix(Q, "queries", n_features=self.n_features_in_)
         dist_out = np.full((Q.shape[0], k), np.inf, dtype=np.float32)
         ids_out = np.full((Q.shape[0], k), -1, dtype=np.int64)
         if mode != "cell":
-            sq, rows = self.block_search().search(Q, k, budget)
+            if mode == "exact":
+                sq, rows = self.block_search().search(Q, k)
+            else:
+                search = self.cell_search()
+                sq, rows = search.search(Q, k, n_probe or default_probes(search.centres.shape[1]))
             found = rows >= 0
             dist_out[found] = np.sqrt(sq[found])
             ids_out[found] = self.ids_[rows[found]]
