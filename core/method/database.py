@@ -16,8 +16,8 @@ template, 5.8 MB for the default library), kept so that entries can be added
 (footage) or removed and the eigenspace refit over all of them. ``entries``
 holds a column a row (:mod:`.entry_columns`; entry ids are rows of its columns) and
 ``points`` the B-tree of :mod:`.index`, a leaf of points in key order a row
-(:mod:`.point_leaves`), so that a million entries open in seconds. Files of schema 2,
-a row an entry and a point, are read too. There is no pickle: every
+(:mod:`.point_leaves`), so that a million entries open in seconds. Files of schema 3
+(no cells) and schema 2 (a row an entry and a point) are read too. There is no pickle: every
 value is JSON text, an integer, a float or a raw little-endian array.
 
 Saving writes a temporary file beside the target and renames it over the
