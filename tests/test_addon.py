@@ -66,6 +66,7 @@ def test_operator_and_cli_say_the_same(blend, saved_synthetic_db, capsys):
     assert cli.main(["info", str(saved_synthetic_db), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert settings.database_entries == summary["entries"] == 112
+    assert summary["index"] == {"n_digits": 8, "n_sections": 8, "cells": 1}   # 112 entries: one
     assert settings.database_motions == ", ".join(summary["motions"])
     assert settings.database_status == "112 entries, 7 motions, 16 views"
     # Blender's own command-line entry point runs the same main().

@@ -130,6 +130,7 @@ def test_a_file_of_schema_2_loads_and_answers_the_same(db, saved, tmp_path, synt
         np.testing.assert_array_equal(back.index.ids_, new.index.ids_)
         np.testing.assert_array_equal(back.index.coords_, new.index.coords_)
         q = back.project(X[:20])
+        assert back.index.stored_cell_count() is None and new.index.stored_cell_count() == 1
         # The old file has no cells: they are fitted at its first approximate search,
         # from the same points in the same order, so they are the ones a build stores.
         for mode in ("exact", "cell", "approximate"):

@@ -204,6 +204,13 @@ class BTreeIndex:
             self.cells_ = self.codebook_.assign(self.coords_)
         return self.codebook_, self.cells_
 
+    def stored_cell_count(self):
+        """Cells of approximate search this index holds without fitting them (fitted or
+        read from its file), or None where the first approximate search will fit them."""
+        if hasattr(self, "codebook_"):
+            return self.codebook_.n_cells_
+        return None if self._stored_cells is None else self._stored_cells[0].n_cells_
+
     def cell_search(self):
         """The points held cell by cell (:class:`~.cell_search.CellSearch`), made at the
         first approximate search."""

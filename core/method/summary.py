@@ -24,7 +24,8 @@ def summarise_database(path):
         JSON-friendly: ``path``, ``entries``, ``motions`` (id → entry count),
         ``views`` (distinct camera directions), ``n_components``,
         ``explained_variance`` (fraction kept), ``template`` (parameters),
-        ``index`` (key digits and sections), ``threshold`` and
+        ``index`` (key digits and sections, and the k-means cells of approximate
+        search: None for a file that has none stored), ``threshold`` and
         ``motion_thresholds`` (motion id → threshold, may be empty).
 
     Raises
@@ -42,10 +43,18 @@ def summarise_database(path):
             "n_components": db.eigenspace.n_components_,
             "explained_variance": round(float(db.eigenspace.explained_variance_ratio_.sum()), 4),
             "template": db.template.get_params(),
-            "index": {"n_digits": quantiser.n_digits_, "n_sections": quantiser.n_sections_},
+            "index": {"n_digits": quantiser.n_digits_, "n_sections": quantiser.n_sections_,
+                      "cells": db.index.stored_cell_count()},
             "threshold": db.threshold,
             "motion_thresholds": dict(sorted(db.motion_thresholds.items())),
         }
+
+
+def _cells(index):
+    cells = index.get("cells")
+    if cells is None:
+        return "no cells stored (fitted at the first approximate search)"
+    return f"{cells} k-means cell{'s' if cells != 1 else ''}"
 
 
 def _mode(t):
@@ -70,7 +79,7 @@ def format_summary(summary):
         f"  template: {t['size']}x{t['size']} blocks, {_mode(t)}, step {t['step']}, "
         f"{t['phases']} phase{'s' if t['phases'] != 1 else ''}, filter {t['filter'] or 'none'}",
         f"  B-tree key: {summary['index']['n_digits']} digits x "
-        f"{summary['index']['n_sections']} sections",
+        f"{summary['index']['n_sections']} sections; approximate search: " + _cells(summary["index"]),
         f"  threshold: {threshold}" + (" (motions without their own)" if per else ""),
         *([f"  per motion: {per}"] if per else []),
     ])
