@@ -54,7 +54,7 @@ def _key_capture(args, plate):
     t0 = time.perf_counter()
     doc, segments, keyed = capture_onto(args.video, args.db, args.armature, start=args.start,
                                         end=args.end, plate=plate, threshold=args.threshold,
-                                        nla=args.nla,
+                                        nla=args.nla, search=args.search,
                                         follow=FollowParams(args.person_height, args.fov,
                                                             camera_height=args.camera_height,
                                                             camera_pitch=args.camera_tilt))
@@ -79,7 +79,7 @@ def cmd_capture(args):
     else:
         doc, segments, seconds = capture_video(args.video, args.db, start=args.start,
                                                end=args.end, plate=plate,
-                                               threshold=args.threshold)
+                                               threshold=args.threshold, search=args.search)
     if args.json:
         write_json(doc, args.json, [("database", args.db), ("video", args.video)])
     shown_warnings(doc)
@@ -118,6 +118,7 @@ def add_capture(sub):
     c.add_argument("--threshold", type=cli_args.distance, default=None,
                    help="acceptance distance for every motion (default: the database's, per "
                         "motion; none stored: accept all)")
+    _add_search(c)
     c.add_argument("--armature", default="", help="armature to key the captured motion onto")
     c.add_argument("--open", default="", help="./eigenmotion only: open this .blend first "
                    "(inside Blender the open file is used)")
@@ -162,13 +163,13 @@ def cmd_capture_batch(args):
         MotionDatabase.load(args.db).close()              # a bad database is named first
         todo = [i for i in items if not is_finished(i)]
         done = dict(zip((i.video for i in todo), capture_on_ray(todo, args.db, args.ray or None,
-                                                               say)))
+                                                               say, search=args.search)))
         rows = [done.get(i.video) or skipped_row(i) for i in items]
     else:
         with MotionDatabase.load(args.db) as db:
             rows = []
             for item in items:
-                rows.append(capture_item(item, db))
+                rows.append(capture_item(item, db, search=args.search))
                 say(f"{rows[-1]['status']}: {item.video}")
     for line in summary_table(rows):
         print(line)
@@ -191,5 +192,13 @@ def add_capture_batch(sub):
     b.add_argument("--out", required=True, help="folder for the JSON files (VIDEO_NAME.json)")
     b.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
                    help="a video a Ray task (ADDRESS, else RAY_ADDRESS, else a local cluster)")
+    _add_search(b)
     b.add_argument("--quiet", action="store_true", help="no line per video")
     b.set_defaults(func=cmd_capture_batch)
+
+
+def _add_search(parser):
+    parser.add_argument("--search", choices=("exact", "approximate"), default="exact",
+                        help="how windows are matched: exact, or approximate over the database's "
+                             "k-means cells (for large databases: at a million entries about 4x "
+                             "faster, 98%% of the 32 nearest entries found)")

@@ -122,19 +122,19 @@ def build_on_ray(build_args, output, address=None, shards=0, force=False, wait=N
             return merge_shard_files(sorted(paths), output, force=force, wait=wait)
 
 
-def _capture_video(launcher, video, out, start, end, database):
+def _capture_video(launcher, video, out, start, end, database, search):
     """(None or what went wrong, seconds) of ``eigenmotion capture`` of one video into
     ``out``, run in a process of its own."""
     import time
 
     t0 = time.perf_counter()
     failed = _launch(launcher, ["capture", video, "--db", database, "--json", out, "--quiet",
-                                "--start", str(start)] + ([] if end is None else
-                                                          ["--end", str(end)]))
+                                "--search", search, "--start", str(start)]
+                     + ([] if end is None else ["--end", str(end)]))
     return failed, time.perf_counter() - t0
 
 
-def capture_on_ray(items, database, address=None, progress=print):
+def capture_on_ray(items, database, address=None, progress=print, search="exact"):
     """Summary rows of capturing ``items`` (:class:`~.core.footage.batch.BatchItem` not yet
     done) as Ray tasks, in the order given; the database, the videos and the output folder
     must be where every worker sees them (one machine, or shared storage)."""
@@ -143,7 +143,7 @@ def capture_on_ray(items, database, address=None, progress=print):
     with _cluster(address) as ray:
         task = ray.remote(max_retries=1, num_cpus=1)(_capture_video)
         refs = {task.remote(str(ROOT / "eigenmotion"), item.video, item.out, item.start,
-                            item.end, str(database)): k for k, item in enumerate(items)}
+                            item.end, str(database), search): k for k, item in enumerate(items)}
         rows, pending = [None] * len(items), list(refs)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)

@@ -78,10 +78,36 @@ def test_on_a_local_ray_cluster_the_jsons_are_the_same(archive, saved_synthetic_
     here.mkdir()
     there.mkdir()
     _batch(capsys, archive, "--db", saved_synthetic_db, "--out", here)
-    code, text, _ = _batch(capsys, archive, "--db", saved_synthetic_db, "--out", there, "--ray")
+    code, text, _ = _batch(capsys, archive, "--db", saved_synthetic_db, "--out", there, "--ray",
+                           "--search", "approximate")
     assert code == 2 and "3 videos: 2 captured, 0 already done (skipped), 1 failed" in text
     for name in ("walk.json", "jump.json"):
         a, b = (json.loads((d / name).read_text()) for d in (here, there))
+        # The workers searched as asked: approximately, over the database's one k-means
+        # cell (112 entries), which probes every cell and so finds the exact answer.
+        assert (a["search"], b["search"]) == ("exact", "approximate")
         # The same to float rounding: Ray's workers run BLAS on one thread, this process on
         # every core, and a matrix product summed in another order can differ in its last bit.
         assert _same(a["segments"], b["segments"]) and a["track"] == b["track"]
+
+
+def test_approximate_search_probing_every_cell_captures_as_exact(archive, saved_synthetic_db,
+                                                                  tmp_path, capsys):
+    from eigenmotion.core import InputError, MotionDatabase
+    from eigenmotion.core.footage.capture import CaptureAnalyzer
+    from eigenmotion.core.footage.service import capture_video
+
+    video = archive / "walk.avi"
+    with MotionDatabase.load(saved_synthetic_db) as db:
+        assert db.index.stored_cell_count() == 1
+        exact, _, _ = capture_video(str(video), db)
+        approx, _, _ = capture_video(str(video), db, search="approximate")
+        with pytest.raises(InputError, match="mode must be 'exact' or 'approximate', got 'fast'"):
+            CaptureAnalyzer(db, 30.0, search="fast")
+    assert approx.pop("search") == "approximate" and exact.pop("search") == "exact"
+    assert approx == exact
+    with pytest.raises(SystemExit) as info:   # argparse's own usage error
+        cli.main(["capture", str(video), "--db", str(saved_synthetic_db), "--search", "fast"])
+    assert info.value.code == 2
+    assert "argument --search: invalid choice: 'fast' (choose from 'exact', 'approximate')" \
+        in capsys.readouterr().err

@@ -21,8 +21,9 @@ def test_pick_up_footage_is_captured_as_pick_up(blend, capture_db, render_footag
                      "--plate", str(video.with_suffix(".plate.png"))]) == 0
     doc = json.loads(out.read_text())
     assert set(doc) == {"video", "fps", "frame_count", "database", "segments", "size", "track",
-                        "focal_35mm"}
+                        "focal_35mm", "search"}
     assert doc["focal_35mm"] is None     # an MJPG file records no lens
+    assert doc["search"] == "exact"
     assert doc["fps"] == pytest.approx(30.0) and doc["frame_count"] == n
     assert doc["size"] == [320, 240]
     track = doc["track"]

@@ -123,7 +123,7 @@ def _to_nla(arm, perf, root, floor, facing, mapping, frame_start, first_frame, b
 
 
 def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None,
-                      nla=False, mapping=None, previews=False, follow=None):
+                      nla=False, mapping=None, previews=False, follow=None, search="exact"):
     """Step by step (yields :class:`~...core.jobs.Progress`); returns (doc, segments, report).
 
     Closing the generator early cancels before anything is keyed.
@@ -143,7 +143,7 @@ def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, 
     try:
         doc, segments = yield from iter_capture_video(video, db, start=start, end=end,
                                                       plate=plate, threshold=threshold,
-                                                      previews=previews)
+                                                      previews=previews, search=search)
         report = key_segments(arm, segments, doc, start, mapping_name, nla=nla,
                               mapping=mapping, clip_for=clip_resolver(db.entries), follow=follow)
     finally:
@@ -153,7 +153,7 @@ def iter_capture_onto(video, database, armature, start=0, end=None, plate=None, 
 
 
 def capture_onto(video, database, armature, start=0, end=None, plate=None, threshold=None,
-                 progress=None, nla=False, mapping=None, follow=None):
+                 progress=None, nla=False, mapping=None, follow=None, search="exact"):
     """Capture ``video`` and key the recognised motion onto the armature named ``armature``.
 
     Returns
@@ -166,4 +166,4 @@ def capture_onto(video, database, armature, start=0, end=None, plate=None, thres
         no camera, else "").
     """
     return drive(iter_capture_onto(video, database, armature, start, end, plate, threshold, nla,
-                                   mapping, follow=follow), progress)
+                                   mapping, follow=follow, search=search), progress)

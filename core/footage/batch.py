@@ -100,16 +100,18 @@ def done_row(item, doc, seconds):
             "seconds": seconds, "segments": len(doc["segments"]), "motions": ",".join(found)}
 
 
-def capture_item(item, database):
-    """Capture one item unless its JSON is there; a summary row (dict): video, status
-    ("done", "skipped" or "error"), frames, seconds, segments, motions, message."""
+def capture_item(item, database, search="exact"):
+    """Capture one item unless its JSON is there (``search``: how windows are matched, see
+    :func:`~.service.capture_video`); a summary row (dict): video, status ("done",
+    "skipped" or "error"), frames, seconds, segments, motions, message."""
     from .service import capture_video, write_json
 
     if is_finished(item):
         return skipped_row(item)
     t0 = time.perf_counter()
     try:
-        doc, _, _ = capture_video(item.video, database, start=item.start, end=item.end)
+        doc, _, _ = capture_video(item.video, database, start=item.start, end=item.end,
+                                  search=search)
         write_json(doc, item.out, [("database", getattr(database, "path", database) or ""),
                                    ("video", item.video)])
     except EigenmotionError as exc:

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..avatar.motion_library import active_span, clip_id_of, loops
 from ..errors import InputError
-from ..method.matcher import STILL, UNKNOWN, Matcher
+from ..method.matcher import STILL, UNKNOWN, Matcher, check_search_mode
 from ..params import CaptureParams
 from .decoder import decode_segments
 from .frame_costs import FrameCosts
@@ -146,6 +146,10 @@ class CaptureAnalyzer:
         A one-shot motion's segment lasts at most this times its longest
         database entry (a fall performed at half the library's speed still
         fits; a fall cannot swallow the walking before or the lying after it).
+    search : {"exact", "approximate"}, default "exact"
+        How windows are matched (:meth:`~..method.index.BTreeIndex.search`):
+        approximate probes k-means cells, for large databases (at a million
+        entries 4-4.7x faster, 98 % of the 32 nearest entries found; docs/benchmarks.md).
     """
 
     def __init__(self, database, fps, window_seconds=CaptureParams.window_seconds,
@@ -153,11 +157,11 @@ class CaptureAnalyzer:
                  min_segment_seconds=CaptureParams.min_segment_seconds, previews=False,
                  onset_fraction=CaptureParams.onset_fraction,
                  switch_seconds=CaptureParams.switch_seconds,
-                 max_stretch=CaptureParams.max_stretch):
+                 max_stretch=CaptureParams.max_stretch, search="exact"):
         self.database = database
         self.plan = WindowPlan.for_footage(database, fps, window_seconds, stride_seconds)
         self.fps = float(fps)
-        self.matcher = Matcher(database, threshold=threshold)
+        self.matcher = Matcher(database, threshold=threshold, mode=check_search_mode(search))
         self.min_segment = max(1, int(round(min_segment_seconds * self.fps)))
         self.previews = bool(previews)
         self.switch_seconds = float(switch_seconds)

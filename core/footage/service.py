@@ -16,13 +16,14 @@ __all__ = ["capture_video", "write_json"]
 
 
 def iter_capture_video(video, database, start=0, end=None, plate=None, threshold=None,
-                       previews=False):
+                       previews=False, search="exact"):
     """Generator form of :func:`capture_video`: yields a :class:`~..jobs.Progress` every 25
     frames (frames of the chosen range), returns (doc, segments)."""
     db = database if isinstance(database, MotionDatabase) else MotionDatabase.load(database)
     info = open_footage(video)
     start, last = frame_range(info, start, end)
-    analyzer = CaptureAnalyzer(db, info.fps, threshold=threshold, previews=previews)
+    analyzer = CaptureAnalyzer(db, info.fps, threshold=threshold, previews=previews,
+                               search=search)
     total = max(0, last - start + 1)
     decoded = start
     for i, mask in silhouettes(video, start, end, plate=plate):
@@ -36,6 +37,7 @@ def iter_capture_video(video, database, start=0, end=None, plate=None, threshold
     doc = segments_to_json(video, info.fps, decoded, db.path or "", segments,
                            analyzer.track(), (info.width, info.height))
     doc["focal_35mm"] = focal_35mm(video)
+    doc["search"] = search
     if info.frame_count > 0 and decoded - 1 < last:
         doc["warnings"] = [f"{video}: decoded {decoded - start} of {total} frames "
                            f"({start}-{last}): the file ends early (truncated or damaged?)"]
@@ -43,7 +45,7 @@ def iter_capture_video(video, database, start=0, end=None, plate=None, threshold
 
 
 def capture_video(video, database, start=0, end=None, plate=None, threshold=None,
-                  progress=None, should_cancel=None, previews=False):
+                  progress=None, should_cancel=None, previews=False, search="exact"):
     """Silhouettes, windows and segments of one clip.
 
     Parameters
@@ -61,6 +63,8 @@ def capture_video(video, database, start=0, end=None, plate=None, threshold=None
     should_cancel : callable() -> bool, optional
     previews : bool, default False
         Keep a preview picture of each segment's template (``Segment.thumbnail``).
+    search : {"exact", "approximate"}, default "exact"
+        How windows are matched (:class:`~.capture.CaptureAnalyzer`).
 
     Returns
     -------
@@ -69,7 +73,7 @@ def capture_video(video, database, start=0, end=None, plate=None, threshold=None
     """
     t0 = time.perf_counter()
     doc, segments = drive(iter_capture_video(video, database, start, end, plate, threshold,
-                                             previews),
+                                             previews, search),
                           progress, should_cancel, "capture cancelled; nothing was written")
     return doc, segments, time.perf_counter() - t0
 

@@ -15,8 +15,8 @@ import numpy as np
 from ..errors import InputError, StillMotionError
 from ..validation import check_positive_int
 
-__all__ = ["UNKNOWN", "STILL", "Match", "Matcher", "calibrate_threshold", "view_threshold",
-           "view_thresholds"]
+__all__ = ["UNKNOWN", "STILL", "Match", "Matcher", "check_search_mode", "calibrate_threshold",
+           "view_threshold", "view_thresholds"]
 
 UNKNOWN = "unknown"
 STILL = "still"
@@ -74,6 +74,13 @@ class Match:
     horizon: float = 0.0
 
 
+def check_search_mode(mode):
+    """``mode`` if it is a search mode matching may use, else :class:`InputError`."""
+    if mode not in ("exact", "approximate"):
+        raise InputError(f"mode must be 'exact' or 'approximate', got {mode!r}")
+    return mode
+
+
 class Matcher:
     """Nearest-motion classifier over a :class:`~.database.MotionDatabase`.
 
@@ -116,8 +123,7 @@ class Matcher:
     def match_many(self, templates):
         """Match template vectors of shape (n, n_features); returns a list of Match."""
         k = check_positive_int(self.n_neighbours, "n_neighbours")
-        if self.mode not in ("exact", "approximate"):
-            raise InputError(f"mode must be 'exact' or 'approximate', got {self.mode!r}")
+        check_search_mode(self.mode)
         coords = self.database.project(templates)
         dist, ids = self.database.index.search(coords, k=min(k, len(self.database)), mode=self.mode)
         return [self._result(d, i) for d, i in zip(dist, ids)]
