@@ -111,3 +111,28 @@ def test_approximate_search_probing_every_cell_captures_as_exact(archive, saved_
     assert info.value.code == 2
     assert "argument --search: invalid choice: 'fast' (choose from 'exact', 'approximate')" \
         in capsys.readouterr().err
+
+
+def test_a_file_without_cells_is_searched_approximately_with_a_warning(archive, saved_synthetic_db,
+                                                                       tmp_path):
+    import shutil
+    import sqlite3
+
+    from eigenmotion.core import MotionDatabase
+    from eigenmotion.core.footage.service import capture_video
+
+    old = tmp_path / "schema3.sqlite"   # as schema 3 wrote it: no k-means cells
+    shutil.copy(saved_synthetic_db, old)
+    with sqlite3.connect(old) as conn:
+        conn.execute("DELETE FROM arrays WHERE name IN ('cell_centres', 'point_cells')")
+        conn.execute("UPDATE meta SET value = '3' WHERE name = 'schema_version'")
+    conn.close()
+    video = str(archive / "walk.avi")
+    with MotionDatabase.load(old) as db:
+        exact, _, _ = capture_video(video, db)
+        assert "warnings" not in exact and db.index.stored_cell_count() is None  # none fitted
+        approx, _, _ = capture_video(video, db, search="approximate")
+    (note,) = approx["warnings"]
+    assert note.startswith(f"{old}: stores no k-means cells (an older schema), so approximate "
+                           f"search fitted them first (") and note.endswith("build it again to store them")
+    assert approx["segments"] == exact["segments"]   # one cell: every cell probed

@@ -24,6 +24,8 @@ def iter_capture_video(video, database, start=0, end=None, plate=None, threshold
     start, last = frame_range(info, start, end)
     analyzer = CaptureAnalyzer(db, info.fps, threshold=threshold, previews=previews,
                                search=search)
+    fitted = _cells_fitted(db) if search == "approximate" else None
+    warnings = [fitted] if fitted else []
     total = max(0, last - start + 1)
     decoded = start
     for i, mask in silhouettes(video, start, end, plate=plate):
@@ -39,9 +41,24 @@ def iter_capture_video(video, database, start=0, end=None, plate=None, threshold
     doc["focal_35mm"] = focal_35mm(video)
     doc["search"] = search
     if info.frame_count > 0 and decoded - 1 < last:
-        doc["warnings"] = [f"{video}: decoded {decoded - start} of {total} frames "
-                           f"({start}-{last}): the file ends early (truncated or damaged?)"]
+        warnings.append(f"{video}: decoded {decoded - start} of {total} frames "
+                        f"({start}-{last}): the file ends early (truncated or damaged?)")
+    if warnings:
+        doc["warnings"] = warnings
     return doc, segments
+
+
+def _cells_fitted(db):
+    """Fit the k-means cells of a database that stores none (a file of schema 3 or
+    older) before the first window, and say so: at a million entries that takes about
+    two minutes, every time such a file is opened for approximate search."""
+    if db.index.stored_cell_count() is not None:
+        return None
+    t0 = time.perf_counter()
+    db.index.cell_search()
+    return (f"{db.path or 'the database'}: stores no k-means cells (an older schema), so "
+            f"approximate search fitted them first ({time.perf_counter() - t0:.1f} s); "
+            f"build it again to store them")
 
 
 def capture_video(video, database, start=0, end=None, plate=None, threshold=None,
