@@ -200,5 +200,5 @@ def add_capture_batch(sub):
 def _add_search(parser):
     parser.add_argument("--search", choices=("exact", "approximate"), default="exact",
                         help="how windows are matched: exact, or approximate over the database's "
-                             "k-means cells (for large databases: at a million entries about 4x "
-                             "faster, 98%% of the 32 nearest entries found)")
+                             "k-means cells (for large databases: at a million entries the search "
+                             "is about 4x faster and finds 98%% of the 32 nearest entries)")

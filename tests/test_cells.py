@@ -58,6 +58,12 @@ def test_duplicate_points_leave_no_cell_broken():
         assert np.allclose(book.centres_[cells[p]], points[p])
 
 
+def test_an_index_counts_its_cells_once_it_has_points(rng):
+    index = BTreeIndex(n_cells=7)
+    assert index.stored_cell_count() is None
+    assert index.fit(pca_like(rng, 300, 4)).stored_cell_count() == 7
+
+
 def test_default_cells_and_probes():
     assert [auto_cells(n) for n in (1, 100, 1000, 10 ** 6, 10 ** 9)] == [1, 1, 4, 3906, 65536]
     assert [default_probes(c) for c in (1, 4, 100, 3906)] == [1, 4, 8, 123]

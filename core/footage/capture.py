@@ -149,7 +149,8 @@ class CaptureAnalyzer:
     search : {"exact", "approximate"}, default "exact"
         How windows are matched (:meth:`~..method.index.BTreeIndex.search`):
         approximate probes k-means cells, for large databases (at a million
-        entries 4-4.7x faster, 98 % of the 32 nearest entries found; docs/benchmarks.md).
+        entries the search is 4-4.7x faster and finds 98 % of the 32 nearest entries;
+        a whole capture gains little: docs/benchmarks.md).
     """
 
     def __init__(self, database, fps, window_seconds=CaptureParams.window_seconds,

@@ -209,7 +209,8 @@ class BTreeIndex:
         read from its file), or None where the first approximate search will fit them."""
         if hasattr(self, "codebook_"):
             return self.codebook_.n_cells_
-        return None if self._stored_cells is None else self._stored_cells[0].n_cells_
+        stored = getattr(self, "_stored_cells", None)   # None too before fit or load
+        return None if stored is None else stored[0].n_cells_
 
     def cell_search(self):
         """The points held cell by cell (:class:`~.cell_search.CellSearch`), made at the
