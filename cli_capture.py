@@ -9,6 +9,7 @@ import time
 
 from . import cli_args
 from .core.errors import InputError
+from .core.method.matcher import SEARCH_MODES
 from .core.params import FollowParams
 
 __all__ = ["add_capture", "cmd_capture", "add_capture_batch", "cmd_capture_batch", "read_plate",
@@ -198,7 +199,7 @@ def add_capture_batch(sub):
 
 
 def _add_search(parser):
-    parser.add_argument("--search", choices=("exact", "approximate"), default="exact",
+    parser.add_argument("--search", choices=SEARCH_MODES, default="exact",
                         help="how windows are matched: exact, or approximate over the database's "
                              "k-means cells (for large databases: at a million entries the search "
                              "is about 4x faster and finds 98%% of the 32 nearest entries)")

@@ -15,11 +15,12 @@ import numpy as np
 from ..errors import InputError, StillMotionError
 from ..validation import check_positive_int
 
-__all__ = ["UNKNOWN", "STILL", "Match", "Matcher", "check_search_mode", "calibrate_threshold",
-           "view_threshold", "view_thresholds"]
+__all__ = ["UNKNOWN", "STILL", "SEARCH_MODES", "Match", "Matcher", "check_search_mode",
+           "calibrate_threshold", "view_threshold", "view_thresholds"]
 
 UNKNOWN = "unknown"
 STILL = "still"
+SEARCH_MODES = ("exact", "approximate")   # the index searches matching may use
 # How far apart two views must be for one to calibrate the other's threshold (degrees). A
 # threshold says how far footage may lie from the nearest entry, which depends on the
 # person and the camera, not on how finely the ring samples views: calibrated on each
@@ -76,7 +77,7 @@ class Match:
 
 def check_search_mode(mode):
     """``mode`` if it is a search mode matching may use, else :class:`InputError`."""
-    if mode not in ("exact", "approximate"):
+    if mode not in SEARCH_MODES:
         raise InputError(f"mode must be 'exact' or 'approximate', got {mode!r}")
     return mode
 
