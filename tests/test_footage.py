@@ -215,6 +215,35 @@ def test_a_small_person_in_high_resolution_footage_is_worked_at_more_pixels(tmp_
         .shape[1] == 160
 
 
+def test_a_small_person_without_a_plate_is_decoded_once_more_not_twice(tmp_path, monkeypatch):
+    """Without a plate, the first pass keeps its samples at the probe's width too: a
+    person too small to be found at 160 pixels is measured on those (no frame read by
+    seeking), the wider plate is made from them, and the clip is decoded once more, as
+    it is worked: every frame twice in all (three times before). Oracle: the frames
+    each pass decodes, counted where silhouettes reads them."""
+    from eigenmotion.core.footage import silhouettes as module
+
+    wall, frames = hd_walk(3, 60, x=300, step=6, corner=(18, 60))
+    video = write_video(tmp_path / "hd.avi", frames)
+    decoded = []
+
+    def counted(*args, **kwargs):
+        for item in iter_frames(*args, **kwargs):
+            decoded.append(item[0])
+            yield item
+
+    def no_seeking(*args, **kwargs):
+        raise AssertionError("a frame was read by seeking")
+
+    monkeypatch.setattr(module, "iter_frames", counted)
+    monkeypatch.setattr(module, "sample_frames", no_seeking)
+    masks = dict(silhouettes(str(video)))
+    assert sorted(decoded) == sorted(list(range(60)) * 2)
+    assert masks[30].shape[1] >= 480
+    rows = np.flatnonzero(masks[30].any(axis=1))
+    assert rows.size and rows[-1] - rows[0] + 1 >= 20
+
+
 def test_a_person_too_small_for_the_probe_is_worked_at_the_footage_width(tmp_path):
     """With a clean plate the first two seconds are decoded at four times the working
     width to measure the person; one 20 pixels tall in 1280x720 footage is 10 pixels

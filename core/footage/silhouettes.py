@@ -31,24 +31,27 @@ PROBE_FRAMES = 12  # frames the person's height is measured on (their median)
 CACHE_BYTES = 64 * 2 ** 20  # working frames kept between the two passes (~45 s at 160x120)
 
 
-def _first_pass(path, start, end, width, every, cache_bytes):
-    """Plate samples (every ``every``-th working frame) and, while they fit in
-    ``cache_bytes``, all working frames, so that a short clip is decoded once."""
-    samples, cache, size = [], [], 0
+def _first_pass(path, start, end, width, every, cache_bytes, probe=None):
+    """Plate samples (every ``every``-th working frame), the same frames at the ``probe``
+    width (none without one) and, while they fit in ``cache_bytes``, all working frames,
+    so that a short clip is decoded once."""
+    samples, probes, cache, size = [], [], [], 0
     # Shrunk here, not on the decoding thread: this pass keeps its thread idle, and
     # decoding is what it waits on (no-plate 1280x720 capture 170 -> 150 frames a second
-    # with the shrinking moved there).
+    # with the shrinking moved there); the probe's copies of the samples cost no time then.
     for i, frame in iter_frames(path, start, end):
         small = to_width(frame, width)
         if (i - start) % every == 0:
             samples.append(small)
+            if probe is not None:
+                probes.append(to_width(frame, probe))
         if cache is not None:
             size += small.nbytes
             if size > cache_bytes:
                 cache = None  # a long clip: decode it again rather than hold it
             else:
                 cache.append((i, small))
-    return samples, cache
+    return samples, probes, cache
 
 
 def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip",
@@ -113,8 +116,8 @@ def silhouettes(path, start=0, end=None, width=160, plate=None, bootstrap="clip"
                                                               running.every)]
         running.bootstrap(samples)
         running.plate, _ = repair_plate(running.plate, samples, detector)
-    frames = cache if cache is not None else \
-        ((i, to_width(f, width)) for i, f in iter_frames(path, start, end))
+    # Not cached: decoded again, shrunk on the decoding thread while this one works.
+    frames = cache if cache is not None else iter_frames(path, start, end, width=width)
     ex = SilhouetteExtractor(running.plate, min_area=min_area)
     # The median of the whole clip is its background: nothing in it is learnt away (a
     # person who sits or lies still stays in view) until the picture changes as a whole.
@@ -134,20 +137,30 @@ def _clip_start(path, start, end, width, info, running, detector, n_samples, cac
                 person_pixels):
     """Start ``running`` from ``n_samples`` frames spread over the range, repaired where
     a person never left (:func:`~.background.repair_plate`), at the working width the
-    person's size asks for. Returns (width, smallest blob share, cached frames or None)."""
+    person's size asks for. Returns (width, smallest blob share, cached frames or None).
+
+    The samples are also kept at the probe's width (up to four times ``width``), so
+    that where the person is small the plate is made wider from them and the clip is
+    decoded once more, while it is worked, rather than twice more (once for the samples,
+    once to work it): no-plate capture of a small person in 1280x720 footage ran at
+    0.22-0.30 of the decode-only rate."""
     last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
     every = max(1, (last - start + 1) // max(1, int(n_samples)))
-    samples, cache = _first_pass(path, start, end, width, every, cache_bytes)
+    probe = min(info.width, 4 * width) if info.width > width else None
+    samples, probes, cache = _first_pass(path, start, end, width, every, cache_bytes, probe)
     running.bootstrap(samples)
     running.plate, _ = repair_plate(running.plate, samples, detector)
     wider = _working_width(path, start, last, samples, running.plate, width, person_pixels,
-                           (info.width, info.height))
+                           (info.width, info.height), probes=probes)
     if wider <= width:
         return width, MIN_AREA, cache
-    # A small person: decode again at the width that shows them, with the same
-    # smallest blob in pixels.
+    # A small person: the plate at the width that shows them, with the same smallest
+    # blob in pixels.
     min_area = MIN_AREA * (width / wider) ** 2
-    samples, cache = _first_pass(path, start, end, wider, every, cache_bytes)
+    if probes and wider <= probe:
+        samples, cache = [to_width(f, wider) for f in probes], None
+    else:   # smaller than the probe shows well: decode again at the wider width
+        samples, _, cache = _first_pass(path, start, end, wider, every, cache_bytes)
     running.bootstrap(samples)
     running.plate, _ = repair_plate(running.plate, samples, detector, min_area=min_area)
     return wider, min_area, cache
@@ -241,21 +254,25 @@ class _HeightGauge:
 
 
 def _working_width(path, start, end, samples, plate, width, person_pixels, native_size,
-                   clean_plate=None):
+                   clean_plate=None, probes=None):
     """The working width at which the person is ``person_pixels`` tall (at least
     ``width``, at most ``native``). Measured on ``samples`` at ``width`` against
     ``plate`` (their running background); when there are none, or the person is too
-    small to be found in them, on a dozen frames read by seeking at up to four times
-    it, against ``clean_plate`` (the user's, any size) or the frames' median. A raised
-    width is rounded up to the footage's size over a whole number where one is near
-    (:func:`_whole_factor_width`)."""
+    small to be found in them, on a dozen frames at up to four times it against
+    ``clean_plate`` (the user's, any size) or the frames' median: a dozen of
+    ``probes`` (the samples at that width, where the first pass kept them), else
+    frames read by seeking (0.13 s a 1280x720 clip). A raised width is rounded up to
+    the footage's size over a whole number where one is near (:func:`_whole_factor_width`)."""
     native = native_size[0]
     if native <= width:
         return width
     height = _person_height(samples, plate) if samples else 0.0
     if height == 0.0:
         probe = min(native, 4 * width)
-        frames = [to_width(f, probe) for f in sample_frames(path, start, end, 12)]
+        if probes:
+            frames = probes[::max(1, len(probes) // PROBE_FRAMES)][:PROBE_FRAMES]
+        else:
+            frames = [to_width(f, probe) for f in sample_frames(path, start, end, PROBE_FRAMES)]
         against = None if clean_plate is None else to_width(clean_plate, probe)
         height = _probe_height(frames, against, width) if len(frames) > 1 else 0.0
         if height == 0.0:
