@@ -89,8 +89,12 @@ build/demo/library.sqlite: assets/eigenmotion_avatar.blend $(shell find core add
 	@mkdir -p $(@D)
 	./eigenmotion build --out $@ --quiet
 
+# The real-time target is for one core: pinned to one where taskset exists (Linux), since
+# BLAS and OpenCV's pools are one thread here but FFmpeg's decoder threads are not.
+ONE_CORE := $(shell command -v taskset >/dev/null 2>&1 && echo taskset -c 0)
+
 bench-capture: default-db
-	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -u -m bench.capture 2>&1 | \
+	set -o pipefail; OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(ONE_CORE) $(PY) -u -m bench.capture 2>&1 | \
 		$(BENCH_LOG) $(BENCH_OUT)/capture.txt
 
 bench-capture-synthetic: setup

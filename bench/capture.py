@@ -71,7 +71,7 @@ def main(argv=None):
     parser.add_argument("--rooms", nargs="+", default=["Coffee_room_01", "Home_02"])
     parser.add_argument("--quiet", action="store_true", help="totals only")
     args = parser.parse_args(argv)
-    cv2.setNumThreads(1)  # the real-time target is for one core (make bench-capture pins BLAS too)
+    cv2.setNumThreads(1)  # the real-time target is for one core (make bench-capture pins the process)
     if not LE2I.is_dir():
         raise SystemExit(f"Le2i data not found at {LE2I}")
     with open(LE2I / "labels.csv") as fh:
