@@ -34,12 +34,26 @@ def _wait(procs):
             raise SystemExit(f"a build failed: {err.strip().splitlines()[-1]}")
 
 
+# A build on other processes matches the one-process build to float32 rounding, not bit
+# for bit: the eigenspace's BLAS sums round differently with another thread count (on an
+# AVX-512 machine a merge under OMP_NUM_THREADS=1 moved coordinates by 1.2e-7, a Ray
+# build by 3.4e-8, its thresholds by 1e-9 of themselves; the segments were the same).
+COORD_TOLERANCE = 1e-5
+THRESHOLD_RTOL = 1e-6
+
+
 def _same(one, path):
+    """(whether the database at ``path`` is ``one``'s build: the same entries, coordinates
+    within :data:`COORD_TOLERANCE`, thresholds within :data:`THRESHOLD_RTOL` of theirs;
+    the largest coordinate difference)."""
     from eigenmotion.core import MotionDatabase
 
     with MotionDatabase.load(path) as other:
-        return (one.entries == other.entries and one.motion_thresholds == other.motion_thresholds
-                and np.array_equal(one.coordinates(), other.coordinates()))
+        diff = float(np.abs(one.coordinates() - other.coordinates()).max())
+        mine, theirs = one.motion_thresholds, other.motion_thresholds
+        thresholds = mine.keys() == theirs.keys() and all(
+            abs(mine[m] - theirs[m]) <= THRESHOLD_RTOL * abs(mine[m]) for m in mine)
+        return one.entries == other.entries and thresholds and diff <= COORD_TOLERANCE, diff
 
 
 def main(argv=None):
@@ -66,7 +80,7 @@ def main(argv=None):
     _wait([_run("build", "--out", work / "ray.sqlite", "--ray", "--shards", n, "--quiet")])
     on_ray = time.perf_counter() - t0
     with MotionDatabase.load(work / "one.sqlite") as a:
-        same = all(_same(a, work / name) for name in ("merged.sqlite", "ray.sqlite"))
+        checks = [_same(a, work / name) for name in ("merged.sqlite", "ray.sqlite")]
         entries = len(a)
     for path in work.iterdir():
         path.unlink()
@@ -78,8 +92,10 @@ def main(argv=None):
           f"{one / (filmed + merged):9.2f}")
     print(f"{'  (of which the merge)':<34} {merged:8.1f}")
     print(f"{f'Ray, local cluster, {n} shards':<34} {on_ray:8.1f} {one / on_ray:9.2f}")
-    print(f"merged and Ray databases = one-process build (entries, coordinates, thresholds): "
-          f"{'yes' if same else 'NO'}")
+    print(f"merged and Ray databases = one-process build (entries; coordinates within "
+          f"{COORD_TOLERANCE:g}, largest difference {checks[0][1]:.1e} merged and "
+          f"{checks[1][1]:.1e} Ray; thresholds within {THRESHOLD_RTOL:g} of themselves): "
+          f"{'yes' if all(ok for ok, _ in checks) else 'NO'}")
 
 
 if __name__ == "__main__":

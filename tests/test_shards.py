@@ -84,8 +84,11 @@ def test_a_build_on_a_local_ray_cluster_is_the_one_machine_build(built, tmp_path
     assert not ray.is_initialized()
     with MotionDatabase.load(built / "one.sqlite") as one, MotionDatabase.load(out) as m:
         assert m.entries == one.entries
-        np.testing.assert_array_equal(m.coordinates(), one.coordinates())
-        assert m.motion_thresholds == one.motion_thresholds
+        # To float32 rounding, not bit for bit: the shards are filmed in Ray's workers and
+        # merged here, but where BLAS runs with another thread count its sums round
+        # differently (a Ray build of the default library moved coordinates by 3.4e-8).
+        np.testing.assert_allclose(m.coordinates(), one.coordinates(), rtol=0, atol=1e-5)
+        assert m.motion_thresholds == pytest.approx(one.motion_thresholds, rel=1e-6, abs=0)
     capsys.readouterr()
     assert cli.main(["build", "--out", str(out), *OPTIONS, "--ray", "--shard", "0/2"]) == 2
     assert "--ray runs every shard itself: give --shards N, not --shard" in capsys.readouterr().err

@@ -140,10 +140,10 @@ def _clip_start(path, start, end, width, info, running, detector, n_samples, cac
     person's size asks for. Returns (width, smallest blob share, cached frames or None).
 
     The samples are also kept at the probe's width (up to four times ``width``: 33 MB
-    for 48 samples of 640x360), so that where the person is small the plate is made wider from them and the clip is
-    decoded once more, while it is worked, rather than twice more (once for the samples,
-    once to work it): no-plate capture of a small person in 1280x720 footage ran at
-    0.22-0.30 of the decode-only rate."""
+    for 48 samples of 640x360), so that where the person is small the plate is made
+    wider from them and the clip is decoded once more, while it is worked, rather than
+    twice more (once for the samples, once to work it): no-plate capture of a small
+    person in 1280x720 footage ran at 0.22-0.30 of the decode-only rate."""
     last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
     every = max(1, (last - start + 1) // max(1, int(n_samples)))
     probe = min(info.width, 4 * width) if info.width > width else None
