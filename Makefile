@@ -122,7 +122,7 @@ bench-footage: default-db
 
 # Scripted avatar takes with a known path and camera, then Le2i (issue 16); a few minutes.
 bench-keyed: default-db
-	set -o pipefail; $(PY) -u -m bench.keyed 2>&1 | grep --line-buffered -Ev '\| INFO: |Read blend' | \
+	set -o pipefail; $(PY) -u -m bench.keyed 2>&1 | grep --line-buffered -Ev '\| INFO: |Read blend|^Info: Successfully generated' | \
 		$(BENCH_LOG) $(BENCH_OUT)/keyed.txt
 
 # add-footage of 1-10 minute generated takes: peak memory (issue 17); under a minute or two.

@@ -6,6 +6,9 @@ Rigify's own deform bones carry a character's skin), the feet's boxes reaching
 For tests and benchmarks of keying onto Rigify (its controls drive the deform bones).
 """
 
+import contextlib
+import io
+
 import bpy
 import numpy as np
 
@@ -19,13 +22,16 @@ def rigify_character():
     """(rig object, skin mesh object) of a freshly generated Rigify human in this file."""
     import addon_utils
 
-    addon_utils.enable("rigify", default_set=True)
-    try:
-        bpy.ops.object.armature_human_metarig_add()
-        meta = bpy.context.object
-        bpy.ops.pose.rigify_generate()
-    finally:   # Blender is left as it was for what runs after
-        addon_utils.disable("rigify", default_set=True)
+    # Rigify says when it loads and times every generation stage: not in benchmark tables,
+    # which are stdout.
+    with contextlib.redirect_stdout(io.StringIO()):
+        addon_utils.enable("rigify", default_set=True)
+        try:
+            bpy.ops.object.armature_human_metarig_add()
+            meta = bpy.context.object
+            bpy.ops.pose.rigify_generate()
+        finally:   # Blender is left as it was for what runs after
+            addon_utils.disable("rigify", default_set=True)
     rig = next(o for o in bpy.data.objects if o.type == "ARMATURE" and o is not meta)
     bpy.data.objects.remove(meta)
     return rig, _boxed_skin(rig)
