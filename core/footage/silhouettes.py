@@ -28,7 +28,14 @@ __all__ = ["RunningPlate", "SilhouetteExtractor", "silhouettes"]
 
 PERSON_PIXELS = 24  # the person's height worked at, at least: half the template's (see silhouettes)
 PROBE_FRAMES = 12  # frames the person's height is measured on (their median)
+PROBE_SCALE = 4  # a small person is measured at up to this many times the working width
 CACHE_BYTES = 64 * 2 ** 20  # working frames kept between the two passes (~45 s at 160x120)
+
+
+def _probe_width(native, width):
+    """The width a small person is measured at: up to :data:`PROBE_SCALE` times the
+    working ``width``, at most the footage's own ``native`` width."""
+    return min(native, PROBE_SCALE * width)
 
 
 def _first_pass(path, start, end, width, every, cache_bytes, probe=None):
@@ -146,7 +153,7 @@ def _clip_start(path, start, end, width, info, running, detector, n_samples, cac
     person in 1280x720 footage ran at 0.22-0.30 of the decode-only rate."""
     last = info.frame_count - 1 if end is None else min(end, info.frame_count - 1)
     every = max(1, (last - start + 1) // max(1, int(n_samples)))
-    probe = min(info.width, 4 * width) if info.width > width else None
+    probe = _probe_width(info.width, width) if info.width > width else None
     samples, probes, cache = _first_pass(path, start, end, width, every, cache_bytes, probe)
     running.bootstrap(samples)
     running.plate, _ = repair_plate(running.plate, samples, detector)
@@ -175,7 +182,7 @@ def _against_plate(path, start, end, plate, width, person_pixels, info, lead_sec
     like the rest, so that footage is decoded once. Only when nobody shows in them is
     the width measured on a dozen frames read by seeking.
     """
-    probe = min(info.width, 4 * width)
+    probe = _probe_width(info.width, width)
     # Shrunk to the probe's width as decoded; the extractor takes them on to its own.
     frames = iter_frames(path, start, end, width=probe)
     if info.width <= width:
@@ -268,7 +275,7 @@ def _working_width(path, start, end, samples, plate, width, person_pixels, nativ
         return width
     height = _person_height(samples, plate) if samples else 0.0
     if height == 0.0:
-        probe = min(native, 4 * width)
+        probe = _probe_width(native, width)
         if probes:
             frames = probes[::max(1, len(probes) // PROBE_FRAMES)][:PROBE_FRAMES]
         else:
